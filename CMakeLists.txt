@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+# C as well as C++: the idlc-generated type descriptors are C and must be compiled as C.
+project(myoflow VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Release (default) or Debug" FORCE)
+endif()
+
+set(MYOFLOW_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+option(MYOFLOW_BUILD_TESTS "Build the unit and integration tests" ${MYOFLOW_TOP_LEVEL})
+option(MYOFLOW_BUILD_BENCH "Build the benchmarks" ${MYOFLOW_TOP_LEVEL})
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every executable lands in one folder, so the `myoflow` tool finds the stages beside itself.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+find_package(iceoryx_binding_c REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_program(IOX_ROUDI iox-roudi REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings are errors in our own code only; the generated C gets the same set minus the
+# pedantic checks its macros trip.
+set(MYOFLOW_CXX_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+    -Wnon-virtual-dtor -Wold-style-cast -Wnull-dereference -Wdouble-promotion -Werror)
+function(myoflow_warnings target)
+  target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${MYOFLOW_CXX_WARNINGS}>
+                                           $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Werror>)
+endfunction()
+
+add_subdirectory(schemas)
+add_subdirectory(runtime)
+add_subdirectory(stages)
+add_subdirectory(tools/myoflow)
+if(MYOFLOW_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(MYOFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

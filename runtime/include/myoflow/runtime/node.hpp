@@ -1,0 +1,91 @@
+#pragma once
+// Node: the lifecycle every stage process shares.
+//
+//   parse `key=value` parameters  ->  connect (RouDi / DDS)  ->  ports  ->  ready()
+//   ->  loop { wait(); take inputs; publish outputs }  until stop() or SIGINT/SIGTERM
+//   ->  ports, then the transport, torn down in reverse order.
+//
+// Every node also publishes StageStats once a second (topic `stats`; stats= turns it off),
+// counts seq gaps on each input, and stamps its trace entry on each output. SIGINT and SIGTERM
+// are taken by a dedicated thread (never in a handler), which stops the loop and wakes wait().
+// A stage's main is a call to run_stage().
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "myoflow/runtime/latency_histogram.hpp"
+#include "myoflow/runtime/params.hpp"
+#include "myoflow/runtime/transport.hpp"
+
+namespace myoflow::runtime {
+
+/// Parameters every node has, in addition to its stage's own.
+std::vector<ParamSpec> node_params(std::string_view stage);
+
+class Node {
+ public:
+  /// Throws Error: bad parameters (usage), RouDi or DDS unavailable (unavailable).
+  Node(std::string_view stage, const std::vector<ParamSpec>& stage_specs, const std::vector<std::string>& words);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const Params& params() const noexcept { return params_; }
+  const std::string& name() const noexcept { return name_; }
+  std::uint16_t stage_id() const noexcept { return stage_id_; }
+  Transport& transport() noexcept { return transport_; }
+
+  /// A port configured by the parameters of `port` (see port_params()).
+  template <msg::Topic T> Publisher<T> publisher(std::string_view port) {
+    return transport_.publisher<T>(params_.port(port), stage_id_, &compute_);
+  }
+  template <msg::Topic T> Subscriber<T> subscriber(std::string_view port) {
+    return transport_.subscriber<T>(params_.port(port));
+  }
+
+  /// Tells whoever started us that every port exists: a log line, and "ready\n" on the file
+  /// descriptor in MYOFLOW_READY_FD if that is set (the launcher's pipe).
+  void ready();
+  /// Waits until pub has a subscriber (or timeout_s passes, or we are stopped); false if none.
+  template <msg::Topic T> bool await_subscribers(const Publisher<T>& pub, double timeout_s) {
+    return await([&] { return pub.has_subscribers(); }, timeout_s);
+  }
+  bool running() const noexcept { return !stop_.load(std::memory_order_relaxed); }
+  /// Ends the loop (end of stream, or a fatal input error); thread-safe.
+  void stop() noexcept;
+  /// Waits up to timeout_ns for input; publishes StageStats when one is due.
+  void wait(std::int64_t timeout_ns = 100'000'000);
+
+ private:
+  struct SignalMask {  // blocks SIGINT/SIGTERM before any thread (ours, iceoryx's, Cyclone's) exists
+    SignalMask();
+  };
+  void publish_stats(std::uint32_t state);
+  bool await(const std::function<bool()>& condition, double timeout_s);
+
+  Params params_;
+  std::string name_;
+  std::uint16_t stage_id_ = 0;
+  SignalMask mask_;
+  Transport transport_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> closing_{false};
+  std::thread signal_thread_;
+  LatencyHistogram compute_;
+  Publisher<msg::StageStats> stats_;
+  bool stats_on_ = false;
+  std::string stats_topic_;
+  std::int64_t start_ns_ = 0;
+  std::int64_t next_stats_ns_ = 0;
+};
+
+/// A stage's main(): `--help` prints the parameters; errors become a log line and an Exit code.
+int run_stage(int argc, char** argv, std::string_view stage, std::string_view summary,
+              const std::vector<ParamSpec>& specs, const std::function<void(Node&)>& body);
+
+}  // namespace myoflow::runtime

@@ -1,0 +1,38 @@
+#pragma once
+// Starting and stopping the iceoryx daemon RouDi, for the tool, the benchmarks and the tests.
+// One RouDi serves one /tmp + /dev/shm namespace; a second one on the same machine aborts.
+
+#include <string>
+
+#include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/roudi_config.hpp"
+
+namespace myoflow::runtime {
+
+/// True if a RouDi answers on this machine's /tmp/roudi socket. Does not disturb it.
+bool roudi_running() noexcept;
+
+class Roudi {
+ public:
+  /// Writes the TOML for `pools` to work_dir, starts iox-roudi with it, and waits until it
+  /// prints "RouDi is ready for clients". Sets MYOFLOW_IOX_MAX_CHUNK_BYTES in our environment
+  /// so the processes we start check loans against these pools. Throws Error(unavailable) if a
+  /// RouDi already runs or this one does not come up within timeout_s (its log is quoted).
+  static Roudi start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s = 10);
+
+  Roudi() = default;
+  Roudi(Roudi&&) noexcept = default;
+  Roudi& operator=(Roudi&&) noexcept = default;
+  ~Roudi() { stop(); }
+
+  /// SIGTERM (RouDi then removes its segments and sockets). Waits 2 s first if asked: RouDi
+  /// aborts when stopped within ~1.5 s of a client's death (iceoryx 2.0.3).
+  void stop(bool settle = true) noexcept;
+  const std::string& log_path() const noexcept { return log_path_; }
+
+ private:
+  ChildProcess process_;
+  std::string log_path_;
+};
+
+}  // namespace myoflow::runtime

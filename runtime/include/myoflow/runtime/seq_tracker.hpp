@@ -1,0 +1,36 @@
+#pragma once
+// Gap detection on one input: every publisher numbers its messages 0, 1, 2, ... per stream, so a
+// jump forward is that many messages lost and a step back is a restarted (or duplicating) source.
+
+#include <array>
+#include <cstdint>
+
+namespace myoflow::runtime {
+
+class SeqTracker {
+ public:
+  struct Result {
+    std::uint64_t missing = 0;  // messages skipped before this one
+    bool out_of_order = false;  // seq at or below one already seen: duplicate or restarted source
+  };
+
+  /// Records seq of stream_id. Tracks up to 16 streams per input; the least recent is forgotten.
+  Result observe(std::uint32_t stream_id, std::uint64_t seq) noexcept;
+
+  std::uint64_t gaps() const noexcept { return gaps_; }                 // messages missing in total
+  std::uint64_t out_of_order() const noexcept { return out_of_order_; }
+
+ private:
+  struct Stream {
+    std::uint32_t id = 0;
+    std::uint64_t next = 0;
+    std::uint64_t last_use = 0;
+    bool used = false;
+  };
+  std::array<Stream, 16> streams_{};
+  std::uint64_t clock_ = 0;
+  std::uint64_t gaps_ = 0;
+  std::uint64_t out_of_order_ = 0;
+};
+
+}  // namespace myoflow::runtime

@@ -1,0 +1,70 @@
+#include "myoflow/runtime/roudi.hpp"
+
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+#include "myoflow/runtime/clock.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+
+namespace myoflow::runtime {
+
+bool roudi_running() noexcept {
+  // RouDi binds a datagram socket at /tmp/roudi; connecting is refused when nobody is bound.
+  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, "/tmp/roudi", sizeof addr.sun_path - 1);
+  const bool up = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+  close(fd);
+  return up;
+}
+
+Roudi Roudi::start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s) {
+  if (roudi_running())
+    throw Error(Exit::unavailable,
+                "a RouDi already runs on this machine (/tmp/roudi answers); use it, or stop it first");
+  const std::string toml = work_dir + "/roudi.toml";
+  {
+    std::ofstream out(toml);
+    out << render_roudi_toml(pools);
+    if (!out) throw Error(Exit::unavailable, "cannot write {}", toml);
+  }
+  Roudi r;
+  r.log_path_ = work_dir + "/roudi.log";
+  r.process_ = ChildProcess::spawn({"iox-roudi", "-c", toml, "-l", "warning"}, {{}, r.log_path_, r.log_path_});
+  const std::int64_t deadline = now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+  while (now_ns() < deadline) {
+    if (read_file(r.log_path_).find("RouDi is ready for clients") != std::string::npos) {
+      setenv("MYOFLOW_IOX_MAX_CHUNK_BYTES", std::to_string(pools.back().size).c_str(), 1);
+      log::debug("RouDi {} is ready ({} pools, largest chunk {} B)", r.process_.pid(), pools.size(),
+                 pools.back().size);
+      return r;
+    }
+    if (auto code = r.process_.wait(0))
+      throw Error(Exit::unavailable, "iox-roudi exited with {} before it was ready; its log:\n{}", *code,
+                  read_file(r.log_path_));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  throw Error(Exit::unavailable, "iox-roudi was not ready after {} s; its log:\n{}", timeout_s,
+              read_file(r.log_path_));
+}
+
+void Roudi::stop(bool settle) noexcept {
+  if (!process_.running()) return;
+  if (settle) std::this_thread::sleep_for(std::chrono::seconds(2));
+  try {
+    const int code = process_.stop(10);
+    if (code != 0) log::warn("RouDi exited with {}; its log is {}", code, log_path_);
+  } catch (...) {
+  }
+}
+
+}  // namespace myoflow::runtime

@@ -1,0 +1,3 @@
+add_subdirectory(ingest)
+add_subdirectory(relay)
+add_subdirectory(sink)

@@ -1,0 +1,9 @@
+add_library(myoflow_sink src/latency_report.cpp)
+add_library(myoflow::sink ALIAS myoflow_sink)
+target_include_directories(myoflow_sink PUBLIC include)
+target_link_libraries(myoflow_sink PUBLIC myoflow::schemas myoflow::runtime)
+myoflow_warnings(myoflow_sink)
+
+add_executable(myoflow-sink main.cpp)
+target_link_libraries(myoflow-sink PRIVATE myoflow::sink myoflow::runtime)
+myoflow_warnings(myoflow-sink)
