@@ -1,0 +1,153 @@
+// `myoflow bench transport`: one-way latency of the three paths a myoflow edge can take, for
+// payloads of 2 KiB, 64 KiB and 1 MiB, side by side in one run:
+//   iox      iceoryx C API, zero copy, WaitSet wake-up
+//   dds-shm  Cyclone DDS over iceoryx shared memory, loaned samples
+//   dds-udp  Cyclone DDS over UDP loopback, copying and serialising
+// Each case is two processes (myoflow-bench-pingpong ping and pong). The UDP datagrams the case
+// sent (from /proc/net/snmp) show whether shared memory really carried the payload.
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "commands.hpp"
+#include "myoflow/runtime/dds_config.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/roudi.hpp"
+
+namespace myoflow::tool {
+using namespace runtime;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, sep);)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::uint64_t udp_out_datagrams() {
+  // /proc/net/snmp has a "Udp:" header line with field names, then a "Udp:" line of values.
+  std::ifstream in("/proc/net/snmp");
+  std::string names, values, line;
+  while (std::getline(in, line))
+    if (line.rfind("Udp:", 0) == 0) (names.empty() ? names : values) = line;
+  const auto n = split(names, ' '), v = split(values, ' ');
+  for (std::size_t i = 0; i < n.size() && i < v.size(); ++i)
+    if (n[i] == "OutDatagrams") return std::stoull(v[i]);
+  return 0;
+}
+
+std::map<std::string, std::string> parse_result(const std::string& line) {
+  std::map<std::string, std::string> r;
+  for (const auto& kv : split(line, ' ')) {
+    const auto eq = kv.find('=');
+    if (eq != std::string::npos) r[kv.substr(0, eq)] = kv.substr(eq + 1);
+    if (eq != std::string::npos) r[kv.substr(0, eq)].erase(r[kv.substr(0, eq)].find_last_not_of("\n") + 1);
+  }
+  return r;
+}
+
+double us(const std::map<std::string, std::string>& r, const std::string& key) {
+  auto it = r.find(key);
+  return it == r.end() ? -1.0 : std::stod(it->second) / 1e3;
+}
+
+}  // namespace
+
+int run_bench_transport(const BenchTransportOptions& o) {
+  const auto sizes = split(o.sizes, ',');
+  const auto paths = split(o.paths, ',');
+  std::filesystem::create_directories(o.out_dir);
+  const std::string dir = std::filesystem::absolute(o.out_dir).string();
+  Roudi roudi;
+  if (!roudi_running()) roudi = Roudi::start(default_mempools(), dir);
+  const std::string exe = executable_dir() + "/myoflow-bench-pingpong";
+
+  struct Row {
+    std::string path, size;
+    std::map<std::string, std::string> r;
+    std::uint64_t datagrams;
+  };
+  std::vector<Row> rows;
+  for (const auto& path : paths) {
+    if (path != "iox" && path != "dds-shm" && path != "dds-udp")
+      throw Error(Exit::usage, "path '{}' is not one of iox, dds-shm, dds-udp", path);
+    for (const auto& size : sizes) {
+      std::vector<std::string> common = {
+          "size=" + size, std::string("transport=") + (path == "iox" ? "iox" : "dds"), "stats=",
+          fmt::format("count={}", o.count), fmt::format("warmup={}", o.warmup), fmt::format("rate_hz={}", o.rate_hz)};
+      if (path == "dds-udp") common.push_back("iox=false");
+      ChildProcess::Options po;
+      po.env = {{"CYCLONEDDS_URI", std::string(dds_config_xml(path == "dds-udp" ? DdsConfig::udp : DdsConfig::shm))}};
+      const std::string tag = path + "-" + size;
+      po.stderr_path = dir + "/" + tag + "-pong.log";
+      po.ready_pipe = true;
+      auto pong_argv = common;
+      pong_argv.insert(pong_argv.begin(), {exe, "role=pong", "name=pong", "stage_id=2"});
+      auto pong = ChildProcess::spawn(pong_argv, po);
+      if (!pong.wait_ready(30)) throw Error(Exit::unavailable, "pong for {} did not start: see {}", tag, po.stderr_path);
+      const std::uint64_t udp_before = udp_out_datagrams();
+      po.stderr_path = dir + "/" + tag + "-ping.log";
+      po.stdout_path = dir + "/" + tag + "-ping.out";
+      po.ready_pipe = false;
+      auto ping_argv = common;
+      ping_argv.insert(ping_argv.begin(), {exe, "role=ping", "name=ping", "stage_id=1"});
+      auto ping = ChildProcess::spawn(ping_argv, po);
+      const double budget_s = 30 + (o.count + o.warmup) * (1.0 / o.rate_hz + 0.01);
+      const auto code = ping.wait(budget_s);
+      const std::uint64_t datagrams = udp_out_datagrams() - udp_before;
+      pong.stop(5);
+      if (!code || *code != 0)
+        throw Error(Exit::software, "ping for {} failed ({}); its log:\n{}", tag,
+                    code ? fmt::format("exit {}", *code) : "timed out", read_file(dir + "/" + tag + "-ping.log"));
+      rows.push_back({path, size, parse_result(read_file(po.stdout_path)), datagrams});
+      log::info("{}: one-way p50 {:.1f} µs", tag, us(rows.back().r, "one_way_p50_ns"));
+    }
+  }
+
+  std::ofstream csv(dir + "/results.csv");
+  csv << "path,size,received,lost,one_way_p50_us,one_way_p90_us,one_way_p99_us,one_way_max_us,rtt_p50_us,rtt_p99_us,"
+         "shm,loan,udp_datagrams\n";
+  std::string md = fmt::format(
+      "One-way latency, {} messages per case at {} Hz after {} warm-up, one message in flight.\n\n"
+      "| path | payload | p50 µs | p90 µs | p99 µs | max µs | RTT p50 µs | lost | shm | loan | UDP datagrams |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---|---|---:|\n",
+      o.count, o.rate_hz, o.warmup);
+  for (const auto& row : rows) {
+    const auto& r = row.r;
+    auto get = [&](const char* k) { auto it = r.find(k); return it == r.end() ? std::string("?") : it->second; };
+    csv << fmt::format("{},{},{},{},{:.2f},{:.2f},{:.2f},{:.2f},{:.2f},{:.2f},{},{},{}\n", row.path, row.size,
+                       get("received"), get("lost"), us(r, "one_way_p50_ns"), us(r, "one_way_p90_ns"),
+                       us(r, "one_way_p99_ns"), us(r, "one_way_max_ns"), us(r, "rtt_p50_ns"), us(r, "rtt_p99_ns"),
+                       get("shm"), get("loan"), row.datagrams);
+    md += fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {} | {} | {} | {} |\n", row.path,
+                      row.size, us(r, "one_way_p50_ns"), us(r, "one_way_p90_ns"), us(r, "one_way_p99_ns"),
+                      us(r, "one_way_max_ns"), us(r, "rtt_p50_ns"), get("lost"), get("shm") == "1" ? "yes" : "no",
+                      get("loan") == "1" ? "yes" : "no", row.datagrams);
+  }
+  // Zero-copy evidence: how the median grows from the smallest to the largest payload.
+  md += "\nGrowth of the median from the smallest to the largest payload (1.0 = flat, as zero copy should be):\n\n";
+  for (const auto& path : paths) {
+    const Row *first = nullptr, *last = nullptr;
+    for (const auto& row : rows)
+      if (row.path == path) {
+        if (first == nullptr) first = &row;
+        last = &row;
+      }
+    if (first != nullptr && last != first)
+      md += fmt::format("- {}: {} -> {}: x{:.2f}\n", path, first->size, last->size,
+                        us(last->r, "one_way_p50_ns") / us(first->r, "one_way_p50_ns"));
+  }
+  std::ofstream(dir + "/results.md") << md;
+  fmt::print("{}\nresults: {}/results.csv, {}/results.md\n", md, dir, dir);
+  return 0;
+}
+
+}  // namespace myoflow::tool
