@@ -1,1 +1,33 @@
+find_package(doctest REQUIRED)
+include(doctest)
 
+# Unit tests: pure computation, no IPC; run anywhere.
+add_executable(myoflow_unit_tests
+  main.cpp
+  unit/ingest/synthetic_test.cpp
+  unit/runtime/latency_histogram_test.cpp
+  unit/runtime/params_test.cpp
+  unit/runtime/roudi_config_test.cpp
+  unit/runtime/schemas_test.cpp
+  unit/runtime/seq_tracker_test.cpp
+  unit/runtime/trace_test.cpp
+  unit/sink/latency_report_test.cpp)
+target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::sink)
+target_compile_definitions(myoflow_unit_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+myoflow_warnings(myoflow_unit_tests)
+doctest_discover_tests(myoflow_unit_tests TEST_PREFIX "unit: ")
+
+# Integration tests: real RouDi, real Cyclone DDS, separate processes. Every test case runs in
+# private namespaces (isolate.sh), so cases run in parallel and leave nothing behind.
+add_executable(myoflow-test-peer integration/peer.cpp)
+target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding_c::iceoryx_binding_c)
+myoflow_warnings(myoflow-test-peer)
+
+add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/transport_test.cpp)
+target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime)
+myoflow_warnings(myoflow_integration_tests)
+add_dependencies(myoflow_integration_tests myoflow-test-peer myoflow myoflow-ingest myoflow-relay myoflow-sink)
+set_target_properties(myoflow_integration_tests PROPERTIES
+  CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
+doctest_discover_tests(myoflow_integration_tests TEST_PREFIX "integration: "
+  PROPERTIES TIMEOUT 180 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

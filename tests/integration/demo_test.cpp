@@ -1,0 +1,39 @@
+// The README's main job, end to end: `myoflow demo` starts RouDi and three stage processes,
+// the stream ends by itself, and the sink's report covers every stage and hop.
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "myoflow/runtime/process.hpp"
+
+using namespace myoflow::runtime;
+
+TEST_SUITE("integration.demo") {
+
+TEST_CASE("myoflow demo runs 2 s of signal to its end and reports 40 blocks, no gaps, every hop") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-demo-test").string();
+  std::filesystem::create_directories(dir);
+  for (const std::string transport : {"iox", "dds"}) {
+    INFO("transport " << transport);
+    ChildProcess::Options o;
+    o.stdout_path = dir + "/demo-" + transport + ".out";
+    o.stderr_path = dir + "/demo-" + transport + ".log";
+    auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--duration", "2", "--pace", "x2",
+                                     "--transport", transport, "--work-dir", dir + "/" + transport},
+                                    o);
+    const auto code = demo.wait(120);
+    REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
+    CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
+    const std::string out = read_file(o.stdout_path);
+    INFO(out);
+    CHECK(out.find("sink: 40 messages (2000 samples)") != std::string::npos);
+    CHECK(out.find("; 0 gaps, 0 out of order, 0 refused\n") != std::string::npos);
+    CHECK(out.find("compute  ingest") != std::string::npos);
+    CHECK(out.find("hop      ingest -> relay") != std::string::npos);
+    CHECK(out.find("hop      relay -> sink") != std::string::npos);
+    CHECK(out.find("end to end") != std::string::npos);
+  }
+}
+
+}  // TEST_SUITE

@@ -1,0 +1,44 @@
+#include "myoflow/runtime/seq_tracker.hpp"
+
+#include <doctest/doctest.h>
+
+using myoflow::runtime::SeqTracker;
+
+TEST_SUITE("runtime.seq_tracker") {
+
+TEST_CASE("a gap-free sequence counts no gaps, whatever seq the stream starts at") {
+  SeqTracker t;
+  for (std::uint64_t s = 40; s < 140; ++s) CHECK(t.observe(1, s).missing == 0);
+  CHECK(t.gaps() == 0);
+  CHECK(t.out_of_order() == 0);
+}
+
+TEST_CASE("a jump from 9 to 13 counts 3 missing messages") {
+  SeqTracker t;
+  for (std::uint64_t s = 0; s < 10; ++s) t.observe(1, s);
+  CHECK(t.observe(1, 13).missing == 3);
+  CHECK(t.observe(1, 14).missing == 0);
+  CHECK(t.gaps() == 3);
+}
+
+TEST_CASE("a duplicate or a restarted source is out of order, not a gap") {
+  SeqTracker t;
+  t.observe(1, 5);
+  t.observe(1, 6);
+  CHECK(t.observe(1, 6).out_of_order);
+  CHECK(t.observe(1, 0).out_of_order);  // the publisher restarted
+  CHECK(t.observe(1, 1).missing == 0);  // and is followed from there
+  CHECK(t.out_of_order() == 2);
+  CHECK(t.gaps() == 0);
+}
+
+TEST_CASE("streams are tracked apart") {
+  SeqTracker t;
+  t.observe(1, 0);
+  t.observe(2, 100);
+  CHECK(t.observe(1, 1).missing == 0);
+  CHECK(t.observe(2, 102).missing == 1);
+  CHECK(t.gaps() == 1);
+}
+
+}  // TEST_SUITE
