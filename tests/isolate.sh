@@ -21,15 +21,16 @@ mount -t tmpfs -o size=4g tmpfs /dev/shm
 
 # A private /tmp hides whatever the host has there, including our build or source tree when
 # that tree lives under /tmp (CI clones anywhere): bind those folders back in.
+cmd_dir="$(dirname "$(readlink -f "$1")")"  # resolved before /tmp is replaced
 exec 3</tmp
 mount -t tmpfs tmpfs /tmp
-for path in "$PWD" "$(dirname "$(readlink -f "$1")")" ${MYOFLOW_SOURCE_DIR:+"$MYOFLOW_SOURCE_DIR"}; do
+for path in "$PWD" "$cmd_dir" ${MYOFLOW_SOURCE_DIR:+"$MYOFLOW_SOURCE_DIR"}; do
   case "$path" in
     /tmp/*)
       top="${path#/tmp/}"; top="${top%%/*}"
       if [[ ! -d "/tmp/$top" ]]; then
         mkdir -p "/tmp/$top"
-        mount --bind "/proc/self/fd/3/$top" "/tmp/$top"
+        mount --no-canonicalize --bind "/proc/self/fd/3/$top" "/tmp/$top"  # not resolved to a path under the new /tmp
       fi ;;
   esac
 done
