@@ -152,6 +152,8 @@ class DdsSubscriber final : public detail::SubscriberPort {
     void* buf[1] = {const_cast<void*>(sample)};
     dds_return_loan(reader_, buf, 1);
   }
+  // KEEP_LAST replaces old samples without a status to ask; gaps show in the seq numbers only.
+  bool lost_messages() noexcept override { return false; }
 
  private:
   Transport::Impl& impl_;

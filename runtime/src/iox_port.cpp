@@ -82,6 +82,7 @@ class IoxSubscriber final : public detail::SubscriberPort {
     return nullptr;
   }
   void release(const void* sample) noexcept override { iox_sub_release_chunk(sub_, sample); }
+  bool lost_messages() noexcept override { return iox_sub_has_lost_chunks(sub_); }
 
  private:
   iox_sub_storage_t storage_{};

@@ -18,6 +18,7 @@ SeqTracker::Result SeqTracker::observe(std::uint32_t stream_id, std::uint64_t se
     // First message of a stream: whatever it missed before we subscribed is not a gap of ours.
     slot = oldest;
     *slot = Stream{stream_id, seq + 1, clock_, true};
+    r.first = true;
     return r;
   }
   if (seq >= slot->next) {

@@ -69,7 +69,10 @@ const void* detail::SubscriberCore::take() noexcept {
       port->release(p);
       continue;
     }
-    counters->seq.observe(h->stream_id, h->seq);
+    // A stream's first message says nothing about loss, unless the transport knows its queue
+    // overflowed: then everything before it, from seq 0, was dropped here.
+    if (const auto r = counters->seq.observe(h->stream_id, h->seq); r.first && h->seq > 0 && port->lost_messages())
+      counters->seq.add_missing(h->seq);
     ++counters->messages;
     return p;
   }

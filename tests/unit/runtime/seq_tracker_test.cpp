@@ -42,3 +42,15 @@ TEST_CASE("streams are tracked apart") {
 }
 
 }  // TEST_SUITE
+
+TEST_SUITE("runtime.seq_tracker") {
+
+TEST_CASE("the first message of a stream is flagged, and losses known elsewhere can be added") {
+  SeqTracker t;
+  CHECK(t.observe(3, 5).first);
+  CHECK_FALSE(t.observe(3, 6).first);
+  t.add_missing(5);  // e.g. the transport's queue overflowed before seq 5 was taken
+  CHECK(t.gaps() == 5);
+}
+
+}  // TEST_SUITE

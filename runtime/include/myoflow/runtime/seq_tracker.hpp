@@ -12,10 +12,15 @@ class SeqTracker {
   struct Result {
     std::uint64_t missing = 0;  // messages skipped before this one
     bool out_of_order = false;  // seq at or below one already seen: duplicate or restarted source
+    bool first = false;         // the first message seen of this stream
   };
 
   /// Records seq of stream_id. Tracks up to 16 streams per input; the least recent is forgotten.
+  /// The first message of a stream is no gap: a reader may join a stream late.
   Result observe(std::uint32_t stream_id, std::uint64_t seq) noexcept;
+  /// Counts messages as missing that observe() could not know of, e.g. those a transport
+  /// dropped from the queue before the first message of a stream was taken.
+  void add_missing(std::uint64_t n) noexcept { gaps_ += n; }
 
   std::uint64_t gaps() const noexcept { return gaps_; }                 // messages missing in total
   std::uint64_t out_of_order() const noexcept { return out_of_order_; }

@@ -84,6 +84,7 @@ class SubscriberPort {
   virtual ~SubscriberPort() = default;
   virtual const void* take() noexcept = 0;            // nullptr: nothing queued
   virtual void release(const void* sample) noexcept = 0;
+  virtual bool lost_messages() noexcept = 0;          // the queue overflowed since last asked
 };
 
 // The typed-independent half of a publisher, at a stable address so loans can point at it.
