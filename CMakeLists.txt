@@ -24,7 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)  # double precision: features match the fixtures to 1e-9
 find_program(IOX_ROUDI iox-roudi REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -12,6 +12,7 @@ add_library(myoflow_runtime
   src/latency_histogram.cpp
   src/log.cpp
   src/node.cpp
+  src/npy.cpp
   src/params.cpp
   src/process.cpp
   src/roudi.cpp

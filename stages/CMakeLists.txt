@@ -1,3 +1,5 @@
 add_subdirectory(ingest)
+add_subdirectory(filter)
+add_subdirectory(features)
 add_subdirectory(relay)
 add_subdirectory(sink)

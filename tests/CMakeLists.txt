@@ -2,17 +2,12 @@ find_package(doctest REQUIRED)
 include(doctest)
 
 # Unit tests: pure computation, no IPC; run anywhere.
-add_executable(myoflow_unit_tests
-  main.cpp
-  unit/ingest/synthetic_test.cpp
-  unit/runtime/latency_histogram_test.cpp
-  unit/runtime/params_test.cpp
-  unit/runtime/roudi_config_test.cpp
-  unit/runtime/schemas_test.cpp
-  unit/runtime/seq_tracker_test.cpp
-  unit/runtime/trace_test.cpp
-  unit/sink/latency_report_test.cpp)
-target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::sink)
+# tests/unit/<module>/<thing>_test.cpp mirrors the header it tests.
+file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
+add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS})
+target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
+                      myoflow::features myoflow::sink)
+# Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.
 target_compile_definitions(myoflow_unit_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow_unit_tests)
 doctest_discover_tests(myoflow_unit_tests TEST_PREFIX "unit: ")

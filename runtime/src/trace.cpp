@@ -27,6 +27,8 @@ void continue_trace(msg::Header& out, const msg::Header& in, std::uint16_t stage
   out.source_time_ns = in.source_time_ns;
   out.label = in.label;
   out.flags = in.flags;
+  out.session_id = in.session_id;
+  out.recording_id = in.recording_id;
   out.n_trace = std::min(in.n_trace, msg::max_trace);
   std::copy_n(in.trace, out.n_trace, out.trace);
   append(out, stage_id, t_in_ns);
