@@ -48,3 +48,25 @@ if(MYOFLOW_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# ---- install: the tools and stages, the deploy configs, and the plug-in package -----------
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+add_library(myoflow_plugin INTERFACE)
+add_library(myoflow::plugin ALIAS myoflow_plugin)
+set_target_properties(myoflow_plugin PROPERTIES EXPORT_NAME plugin)
+target_include_directories(myoflow_plugin INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/stages/features/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+install(TARGETS myoflow_plugin EXPORT myoflowTargets)
+install(FILES stages/features/include/myoflow/features/plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/myoflow/features)
+install(EXPORT myoflowTargets NAMESPACE myoflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/myoflow)
+export(EXPORT myoflowTargets NAMESPACE myoflow:: FILE ${PROJECT_BINARY_DIR}/myoflowTargets.cmake)
+configure_package_config_file(cmake/myoflowConfig.cmake.in ${PROJECT_BINARY_DIR}/myoflowConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/myoflow)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/myoflowConfig.cmake ${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/myoflow)
+install(DIRECTORY ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/ DESTINATION ${CMAKE_INSTALL_BINDIR} USE_SOURCE_PERMISSIONS
+  FILES_MATCHING PATTERN "myoflow*" PATTERN "myoflow_*_tests" EXCLUDE PATTERN "myoflow-test-*" EXCLUDE)
+install(FILES deploy/cyclonedds-shm.xml deploy/cyclonedds-udp.xml deploy/roudi.toml
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/myoflow)

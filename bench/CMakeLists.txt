@@ -1,3 +1,8 @@
 add_executable(myoflow-bench-pingpong transport/pingpong.cpp)
 target_link_libraries(myoflow-bench-pingpong PRIVATE myoflow::runtime)
 myoflow_warnings(myoflow-bench-pingpong)
+
+find_package(benchmark REQUIRED)
+add_executable(myoflow-bench-compute compute/compute_bench.cpp)
+target_link_libraries(myoflow-bench-compute PRIVATE myoflow::features myoflow::filter benchmark::benchmark)
+myoflow_warnings(myoflow-bench-compute)

@@ -10,6 +10,8 @@ packages=(
   iceoryx libiceoryx-binding-c-dev  # RouDi and the iceoryx 2.0 C binding
   libeigen3-dev libfftw3-dev      # numerics
   libfmt-dev libcli11-dev doctest-dev
+  libbenchmark-dev                # compute micro-benchmarks (bench/)
+  zlib1g-dev                      # the bundled recording's compression (stages/ingest)
   iproute2 util-linux             # ip and unshare: the integration tests' private namespaces
 )
 

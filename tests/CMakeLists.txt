@@ -18,11 +18,27 @@ add_executable(myoflow-test-peer integration/peer.cpp)
 target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding_c::iceoryx_binding_c)
 myoflow_warnings(myoflow-test-peer)
 
-add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/transport_test.cpp)
-target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime)
+add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/signal_test.cpp
+               integration/transport_test.cpp)
+target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features)
+# The example plug-in, built out of tree against an installed copy by the plugin_built fixture.
+set(MYOFLOW_PLUGIN_SCRATCH ${CMAKE_CURRENT_BINARY_DIR}/plugin-example)
+target_compile_definitions(myoflow_integration_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           MYOFLOW_PLUGIN_SCRATCH="${MYOFLOW_PLUGIN_SCRATCH}")
 myoflow_warnings(myoflow_integration_tests)
-add_dependencies(myoflow_integration_tests myoflow-test-peer myoflow myoflow-ingest myoflow-relay myoflow-sink)
+add_dependencies(myoflow_integration_tests myoflow-test-peer myoflow myoflow-ingest myoflow-relay myoflow-sink
+                 myoflow-filter myoflow-features)
 set_target_properties(myoflow_integration_tests PROPERTIES
   CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
 doctest_discover_tests(myoflow_integration_tests TEST_PREFIX "integration: "
-  PROPERTIES TIMEOUT 180 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  PROPERTIES TIMEOUT 300 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}" FIXTURES_REQUIRED plugin_built)
+
+add_test(NAME "plugin: the example plug-in builds against the installed package"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin/build_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${MYOFLOW_PLUGIN_SCRATCH})
+set_tests_properties("plugin: the example plug-in builds against the installed package" PROPERTIES
+  FIXTURES_SETUP plugin_built TIMEOUT 300)
+
+# doctest names become ctest names and filters: a ';' or '[' in one silently runs no test.
+add_test(NAME "lint: no test name holds a character that breaks ctest"
+         COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration")

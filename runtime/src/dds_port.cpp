@@ -19,7 +19,11 @@ dds_qos_t* edge_qos(const PortConfig& cfg) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, static_cast<int32_t>(cfg.depth));
-  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  // History for late joiners is TRANSIENT_LOCAL, which stays on shared memory up to depth 16.
+  dds_qset_durability(q, cfg.history > 0 ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  if (cfg.history > 0)
+    dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, static_cast<int32_t>(cfg.history), DDS_LENGTH_UNLIMITED,
+                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   return q;
 }
 

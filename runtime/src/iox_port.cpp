@@ -17,7 +17,7 @@ class IoxPublisher final : public detail::PublisherPort {
       : size_(static_cast<std::uint32_t>(type.size)), align_(static_cast<std::uint32_t>(type.align)), topic_(cfg.topic) {
     iox_pub_options_t o;
     iox_pub_options_init(&o);
-    o.historyCapacity = 0;
+    o.historyCapacity = cfg.history;
     o.nodeName = node.c_str();
     o.subscriberTooSlowPolicy = cfg.overflow == Overflow::block ? ConsumerTooSlowPolicy_WAIT_FOR_CONSUMER
                                                                 : ConsumerTooSlowPolicy_DISCARD_OLDEST_DATA;
@@ -59,7 +59,7 @@ class IoxSubscriber final : public detail::SubscriberPort {
     iox_sub_options_t o;
     iox_sub_options_init(&o);
     o.queueCapacity = cfg.depth;
-    o.historyRequest = 0;
+    o.historyRequest = std::min(cfg.history, cfg.depth);
     o.nodeName = node.c_str();
     o.queueFullPolicy = cfg.overflow == Overflow::block ? QueueFullPolicy_BLOCK_PRODUCER
                                                         : QueueFullPolicy_DISCARD_OLDEST_DATA;

@@ -101,6 +101,7 @@ Node::Node(std::string_view stage, const std::vector<ParamSpec>& stage_specs, co
     c.topic = stats_topic_;
     c.backend = transport_.has_iox() ? Backend::iox : Backend::dds;
     c.depth = 16;
+    c.history = 1;  // a monitor that starts later still learns who is there
     stats_ = transport_.publisher<msg::StageStats>(c, stage_id_);
     stats_on_ = true;
   }
@@ -116,6 +117,7 @@ Node::~Node() {
 }
 
 void Node::ready() {
+  if (stats_on_) publish_stats(1);  // announce the node (name, stage id) at once, not a second later
   log::info("ready: {} port(s), iceoryx {}", transport_.ports().size(), transport_.has_iox() ? "on" : "off");
   if (const char* fd_text = std::getenv("MYOFLOW_READY_FD")) {
     const int fd = std::atoi(fd_text);

@@ -152,6 +152,9 @@ std::shared_ptr<PortCounters> Transport::make_counters(const PortConfig& cfg, co
       throw Error(Exit::usage, "topic name '{}' may hold only letters, digits and '_'", cfg.topic);
   if (cfg.depth < 1 || cfg.depth > 256)
     throw Error(Exit::usage, "topic '{}': depth {} is outside 1..256", cfg.topic, cfg.depth);
+  if (cfg.history > 16)
+    throw Error(Exit::usage, "topic '{}': history {} is above 16 (iceoryx's limit, and shared memory's for DDS)",
+                cfg.topic, cfg.history);
   auto c = std::make_shared<PortCounters>();
   c->topic = cfg.topic;
   c->type_name = t.name;

@@ -5,3 +5,7 @@ add_library(myoflow::filter ALIAS myoflow_filter)
 target_include_directories(myoflow_filter PUBLIC include)
 target_link_libraries(myoflow_filter PUBLIC myoflow::runtime)
 myoflow_warnings(myoflow_filter)
+
+add_executable(myoflow-filter main.cpp)
+target_link_libraries(myoflow-filter PRIVATE myoflow::filter myoflow::runtime)
+myoflow_warnings(myoflow-filter)

@@ -1,14 +1,20 @@
-// myoflow-ingest: a source of SampleBlocks on topic `out`.
+// myoflow-ingest: a source of SampleBlocks on topic `out`, from any source URI (docs/ingest.md).
 //
-//   myoflow-ingest source=synthetic channels=10 rate_hz=1000 block=50 duration_s=10 out=raw
+//   myoflow-ingest source=bundled: out=raw                          # the shipped 3DC participant
+//   myoflow-ingest source='3dc:../shared/data/3dc-dataset?participant=2&split=test' pace=x10
+//   myoflow-ingest source='synthetic:?channels=8&rate_hz=200&duration_s=30' pace=fast
 //
-// Pacing: `realtime` releases each block when its last sample would have been acquired;
-// `fast` publishes as fast as the pools allow; `x4` (any factor) runs 4 times real time.
-// The last block carries FLAG_END_OF_STREAM so the graph drains and stops.
+// Blocks are `block_ms` of samples (cut short where the label changes or a recording ends) and
+// carry the session and recording ids, the index of their first sample in the recording, and the
+// ground-truth label. Pacing: `realtime` releases each block when its last sample would have
+// been acquired, recordings back to back; `fast` as fast as the transport takes them; `x4` (any
+// factor) 4 times real time. The last block carries FLAG_END_OF_STREAM so the graph drains.
 
 #include <charconv>
+#include <cmath>
 
-#include "myoflow/ingest/synthetic.hpp"
+#include "myoflow/ingest/blocks.hpp"
+#include "myoflow/ingest/source.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -34,14 +40,8 @@ double parse_pace(const std::string& p) {
 
 std::vector<ParamSpec> specs() {
   std::vector<ParamSpec> s = {
-      {"source", "synthetic", "where samples come from: synthetic"},
-      {"channels", "10", "channels of the synthetic source, 1..16"},
-      {"rate_hz", "1000", "sample rate of the synthetic source"},
-      {"gestures", "11", "gestures the synthetic source cycles through"},
-      {"gesture_s", "5", "seconds each synthetic gesture is held"},
-      {"seed", "1", "seed of the synthetic source"},
-      {"block", "50", "samples per block, 1..64"},
-      {"duration_s", "10", "seconds of signal, then end of stream; 0 = until stopped"},
+      {"source", "synthetic:", "source URI: 3dc:, longterm3dc:, kanoga:, csv:, npy:, bundled:, synthetic: (docs/ingest.md)"},
+      {"block_ms", "10", "milliseconds of samples per block (at most 64 samples)"},
       {"pace", "realtime", "realtime, fast, or x<factor>"},
       {"stream_id", "1", "id of this stream in every header"},
       {"wait_for_subscribers_s", "10", "wait this long for a subscriber before the first block"},
@@ -53,22 +53,18 @@ std::vector<ParamSpec> specs() {
 
 void run(Node& node) {
   const Params& p = node.params();
-  if (p.str("source") != "synthetic")
-    throw Error(Exit::usage, "source={} is not known; available: synthetic", p.str("source"));
-  ingest::SyntheticConfig cfg;
-  cfg.n_channels = static_cast<std::uint32_t>(p.integer("channels"));
-  cfg.sample_rate_hz = p.real("rate_hz");
-  cfg.n_gestures = static_cast<std::uint32_t>(p.integer("gestures"));
-  cfg.gesture_s = p.real("gesture_s");
-  cfg.seed = static_cast<std::uint64_t>(p.integer("seed"));
-  ingest::Synthetic source(cfg);
-  const auto block = p.integer("block");
-  if (block < 1 || block > msg::max_block_samples)
-    throw Error(Exit::usage, "block={} is outside 1..{}", block, msg::max_block_samples);
+  auto source = ingest::open_source(p.str("source"));
+  const auto& info = source->info();
+  const double block_samples_d = p.real("block_ms") * info.sample_rate_hz / 1000.0;
+  const auto block_samples = static_cast<std::uint32_t>(std::lround(block_samples_d));
+  if (block_samples < 1 || block_samples > msg::max_block_samples || std::abs(block_samples_d - block_samples) > 1e-9)
+    throw Error(Exit::usage, "block_ms={} is {} samples at {} Hz: it must be a whole number of 1..{} samples",
+                p.real("block_ms"), block_samples_d, info.sample_rate_hz, msg::max_block_samples);
+  if (info.n_channels > msg::max_channels)
+    throw Error(Exit::data, "{} has {} channels; a SampleBlock holds {}", info.description, info.n_channels, msg::max_channels);
   const double pace = parse_pace(p.str("pace"));
-  const double duration_s = p.real("duration_s");
-  const auto total_blocks = static_cast<std::uint64_t>(duration_s * cfg.sample_rate_hz / static_cast<double>(block));
   const auto stream = static_cast<std::uint32_t>(p.integer("stream_id"));
+  log::info("source: {}", info.description);
 
   auto out = node.publisher<msg::SampleBlock>("out");
   node.ready();
@@ -76,26 +72,44 @@ void run(Node& node) {
     log::warn("no subscriber on '{}' after {} s: starting anyway", p.str("out"), p.real("wait_for_subscribers_s"));
 
   const std::int64_t t0 = now_ns();
-  const double block_s = static_cast<double>(block) / cfg.sample_rate_hz;
-  for (std::uint64_t i = 0; node.running() && (duration_s <= 0 || i < total_blocks); ++i) {
-    // A block exists once its last sample is acquired; its source time is its first sample's.
-    const std::int64_t t_ready = t0 + static_cast<std::int64_t>(pace * block_s * 1e9 * static_cast<double>(i + 1));
-    if (pace > 0) {
-      while (node.running() && now_ns() < t_ready) node.wait(t_ready - now_ns());
-      if (!node.running()) break;
-    } else {
-      node.wait(0);  // keeps StageStats flowing at full speed
-    }
-    auto loan = out.loan();
-    if (!loan) continue;  // pool exhausted: counted as dropped on the port
-    const std::int64_t t_in = now_ns();
-    const std::int32_t label = source.fill(*loan, static_cast<std::uint32_t>(block));
-    const auto source_time = pace > 0 ? t_ready - static_cast<std::int64_t>(pace * block_s * 1e9) : t_in;
-    start_trace(loan->hdr, stream, source_time, label, node.stage_id(), t_in);
-    if (duration_s > 0 && i + 1 == total_blocks) loan->hdr.flags |= msg::flag_end_of_stream;
-    std::move(loan).publish();
+  double signal_s = 0;  // seconds of signal released so far
+  std::optional<ingest::Recording> rec = source->next();
+  std::uint64_t recordings = 0;
+  while (rec && node.running()) {
+    std::optional<ingest::Recording> next = source->next();  // read ahead: the last block must know it is last
+    const double rate = rec->sample_rate_hz;
+    std::size_t total = rec->n_samples();
+    ingest::for_each_block(*rec, block_samples, [&](std::size_t first, std::uint32_t n, std::int32_t label) {
+      if (!node.running()) return;
+      const double start_s = signal_s + static_cast<double>(first) / rate;
+      const double end_s = signal_s + static_cast<double>(first + n) / rate;
+      std::int64_t source_time = now_ns();
+      if (pace > 0) {
+        const std::int64_t t_ready = t0 + static_cast<std::int64_t>(pace * end_s * 1e9);
+        while (node.running() && now_ns() < t_ready) node.wait(t_ready - now_ns());
+        source_time = t0 + static_cast<std::int64_t>(pace * start_s * 1e9);
+      } else {
+        node.wait(0);  // keeps StageStats flowing at full speed
+      }
+      auto b = out.loan();
+      if (!b) return;  // pool exhausted: counted as dropped on the port
+      start_trace(b->hdr, stream, source_time, label, node.stage_id(), now_ns());
+      b->hdr.session_id = rec->session_id;
+      b->hdr.recording_id = rec->recording_id;
+      b->n_channels = rec->n_channels;
+      b->n_samples = n;
+      b->sample_rate_hz = rate;
+      b->first_sample_index = first;
+      ingest::copy_block(*rec, first, n, &b->data[0][0], msg::max_block_samples);
+      if (!next && first + n == total) b->hdr.flags |= msg::flag_end_of_stream;
+      std::move(b).publish();
+    });
+    signal_s += static_cast<double>(total) / rate;
+    ++recordings;
+    rec = std::move(next);
   }
-  log::info("published {} blocks ({} dropped)", out.counters().messages, out.counters().dropped);
+  log::info("published {} blocks of {} recordings ({:.1f} s of signal, {} dropped)", out.counters().messages,
+            recordings, signal_s, out.counters().dropped);
 }
 
 }  // namespace

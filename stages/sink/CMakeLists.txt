@@ -5,5 +5,5 @@ target_link_libraries(myoflow_sink PUBLIC myoflow::schemas myoflow::runtime)
 myoflow_warnings(myoflow_sink)
 
 add_executable(myoflow-sink main.cpp)
-target_link_libraries(myoflow-sink PRIVATE myoflow::sink myoflow::runtime)
+target_link_libraries(myoflow-sink PRIVATE myoflow::sink myoflow::features myoflow::runtime)
 myoflow_warnings(myoflow-sink)

@@ -1,16 +1,22 @@
-// myoflow-sink: the end of a measuring graph. Takes SampleBlocks on `in` and reports, from the
+// myoflow-sink: the end of a measuring graph. Takes messages of `type` on `in` and reports, from the
 // traces they carry, the rate and every stage's and hop's latency: one line per `report_s`, and
 // a table at the end of the stream (FLAG_END_OF_STREAM), on `count` messages, or on SIGTERM.
 // Stage names come from the StageStats on `stats`.
 //
 //   myoflow-sink in=relayed stage_id=3
+//   myoflow-sink in=features type=FeatureFrame
 
 #include <unistd.h>
 
 #include <cstring>
+#include <filesystem>
 #include <optional>
+#include <type_traits>
 
+#include "myoflow/features/feature_set.hpp"
 #include "myoflow/runtime/clock.hpp"
+#include "myoflow/runtime/npy.hpp"
+#include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
 #include "myoflow/sink/latency_report.hpp"
@@ -21,26 +27,91 @@ using namespace myoflow::runtime;
 namespace {
 
 std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "relayed", "input topic of SampleBlocks");
+  auto s = port_params("in", "relayed", "input topic");
+  s.push_back({"type", "SampleBlock", "type of the input: SampleBlock, FeatureFrame, Prediction, LabelSpan"});
   s.push_back({"count", "0", "stop after this many messages; 0 = at end of stream or when stopped"});
   s.push_back({"report_s", "1", "seconds between rate lines on stderr; 0 = none"});
+  s.push_back({"dump", "", "FeatureFrame: write what arrived to <dump>/<set>.npy, labels.npy, windows.npy at the end"});
+  s.push_back({"sets", "", "FeatureFrame with dump: names of the feature sets to expect, comma-separated"});
   return s;
 }
 
-void run(Node& node) {
+// Samples a message stands for (SampleBlock), else 0.
+template <class T> std::uint64_t samples_of(const T& m) {
+  if constexpr (std::is_same_v<T, msg::SampleBlock>) return m.n_samples;
+  return 0;
+}
+
+// What a FeatureFrame sink keeps when asked to dump: the same files as `myoflow extract`.
+class FrameDump {
+ public:
+  FrameDump(std::string dir, const std::string& sets) : dir_(std::move(dir)) {
+    std::size_t start = 0;
+    while (start < sets.size()) {
+      const auto end = std::min(sets.find(',', start), sets.size());
+      if (end > start) names_.push_back(sets.substr(start, end - start));
+      start = end + 1;
+    }
+    if (names_.empty()) throw Error(Exit::usage, "dump= needs sets= naming the feature sets to expect");
+    values_.resize(names_.size());
+    shapes_.resize(names_.size());
+  }
+  void add(const msg::FeatureFrame& f) {
+    if (f.n_values == 0) return;  // the end-of-stream marker
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+      if (f.feature_set != features::feature_set_id(names_[i])) continue;
+      shapes_[i].assign(f.dims, f.dims + std::min(f.n_dims, 3u));
+      values_[i].insert(values_[i].end(), f.values, f.values + std::min(f.n_values, msg::max_feature_values));
+      if (i == 0) {
+        labels_.push_back(f.hdr.label);
+        windows_.insert(windows_.end(), {static_cast<std::int32_t>(f.hdr.session_id), static_cast<std::int32_t>(f.hdr.recording_id),
+                                         static_cast<std::int32_t>(f.recording_window), static_cast<std::int32_t>(f.first_sample)});
+      }
+      return;
+    }
+    ++unknown_;
+  }
+  void write() const {
+    std::filesystem::create_directories(dir_);
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+      std::vector<std::size_t> dims = {labels_.size()};
+      dims.insert(dims.end(), shapes_[i].begin(), shapes_[i].end());
+      runtime::write_npy(dir_ + "/" + names_[i] + ".npy", dims, values_[i].data());
+    }
+    runtime::write_npy(dir_ + "/labels.npy", {labels_.size()}, labels_.data());
+    runtime::write_npy(dir_ + "/windows.npy", {labels_.size(), 4}, windows_.data());
+    log::info("dumped {} windows to {} ({} frames of other sets ignored)", labels_.size(), dir_, unknown_);
+  }
+
+ private:
+  std::string dir_;
+  std::vector<std::string> names_;
+  std::vector<std::vector<float>> values_;
+  std::vector<std::vector<std::size_t>> shapes_;
+  std::vector<std::int32_t> labels_, windows_;
+  std::uint64_t unknown_ = 0;
+};
+
+template <msg::Topic T> void run_typed(Node& node) {
   const Params& p = node.params();
-  auto in = node.subscriber<msg::SampleBlock>("in");
+  auto in = node.subscriber<T>("in");
   std::optional<Subscriber<msg::StageStats>> stats;
   if (!p.str("stats").empty()) {
     PortConfig c;
     c.topic = p.str("stats");
     c.backend = node.transport().has_iox() ? Backend::iox : Backend::dds;
     c.depth = 64;
+    c.history = 1;  // each node's latest, so stages that started first are named too
     stats.emplace(node.transport().subscriber<msg::StageStats>(c));
   }
   const auto count = static_cast<std::uint64_t>(p.integer("count"));
   const auto report_ns = static_cast<std::int64_t>(p.real("report_s") * 1e9);
   sink::LatencyReport report;
+  std::optional<FrameDump> dump;
+  if (!p.str("dump").empty()) {
+    if constexpr (!std::is_same_v<T, msg::FeatureFrame>) throw Error(Exit::usage, "dump= is for type=FeatureFrame");
+    dump.emplace(p.str("dump"), p.str("sets"));
+  }
   node.ready();
 
   std::int64_t first_ns = 0, last_ns = 0, next_report = now_ns() + report_ns;
@@ -58,9 +129,11 @@ void run(Node& node) {
       last_ns = block.t_taken_ns();
       if (first_ns == 0) {
         first_ns = last_ns;
-        first_samples = block->n_samples;  // rates count what arrived after the first arrival
+        first_samples = samples_of(*block);  // rates count what arrived after the first arrival
       }
-      samples += block->n_samples;
+      samples += samples_of(*block);
+      if constexpr (std::is_same_v<T, msg::FeatureFrame>)
+        if (dump) dump->add(*block);
       ++window_messages;
       if ((block->hdr.flags & msg::flag_end_of_stream) != 0 || (count > 0 && report.messages() >= count)) {
         end = true;
@@ -77,13 +150,25 @@ void run(Node& node) {
   }
   const double span_s = static_cast<double>(last_ns - first_ns) / 1e9;
   const double rate = span_s > 0 ? static_cast<double>(report.messages() - 1) / span_s : 0.0;
-  fmt::print("{}: {} messages ({} samples) in {:.2f} s: {:.1f} msg/s, {:.0f} samples/s; {} gaps, {} out of order, "
-             "{} refused{}\n{}",
-             node.name(), report.messages(), samples, span_s, rate,
-             span_s > 0 ? static_cast<double>(samples - first_samples) / span_s : 0.0, in.counters().seq.gaps(),
+  const std::string sample_rate =
+      samples == 0 ? std::string()
+                   : fmt::format(" ({} samples, {:.0f} samples/s)", samples,
+                                 span_s > 0 ? static_cast<double>(samples - first_samples) / span_s : 0.0);
+  fmt::print("{}: {} messages in {:.2f} s: {:.1f} msg/s{}; {} gaps, {} out of order, {} refused{}\n{}", node.name(),
+             report.messages(), span_s, rate, sample_rate, in.counters().seq.gaps(),
              in.counters().seq.out_of_order(), in.counters().dropped, end ? "" : " (stopped before end of stream)",
              report.table(node.name()));
   std::fflush(stdout);
+  if (dump) dump->write();
+}
+
+void run(Node& node) {
+  const std::string& type = node.params().str("type");
+  if (type == "SampleBlock") return run_typed<msg::SampleBlock>(node);
+  if (type == "FeatureFrame") return run_typed<msg::FeatureFrame>(node);
+  if (type == "Prediction") return run_typed<msg::Prediction>(node);
+  if (type == "LabelSpan") return run_typed<msg::LabelSpan>(node);
+  throw Error(Exit::usage, "type={} is not one of SampleBlock, FeatureFrame, Prediction, LabelSpan", type);
 }
 
 }  // namespace

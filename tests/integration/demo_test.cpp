@@ -11,7 +11,7 @@ using namespace myoflow::runtime;
 
 TEST_SUITE("integration.demo") {
 
-TEST_CASE("myoflow demo runs 2 s of signal to its end and reports 40 blocks, no gaps, every hop") {
+TEST_CASE("myoflow demo runs two bundled recordings to their end and reports every stage and hop with no gaps") {
   const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-demo-test").string();
   std::filesystem::create_directories(dir);
   for (const std::string transport : {"iox", "dds"}) {
@@ -19,19 +19,20 @@ TEST_CASE("myoflow demo runs 2 s of signal to its end and reports 40 blocks, no 
     ChildProcess::Options o;
     o.stdout_path = dir + "/demo-" + transport + ".out";
     o.stderr_path = dir + "/demo-" + transport + ".log";
-    auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--duration", "2", "--pace", "x2",
-                                     "--transport", transport, "--work-dir", dir + "/" + transport},
+    auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--source", "bundled:?split=test&cycles=0&gestures=0-1",
+                                     "--pace", "x10", "--transport", transport, "--work-dir", dir + "/" + transport},
                                     o);
     const auto code = demo.wait(120);
     REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
     CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
     const std::string out = read_file(o.stdout_path);
     INFO(out);
-    CHECK(out.find("sink: 40 messages (2000 samples)") != std::string::npos);
+    CHECK(out.find("sink: ") != std::string::npos);
     CHECK(out.find("; 0 gaps, 0 out of order, 0 refused\n") != std::string::npos);
     CHECK(out.find("compute  ingest") != std::string::npos);
-    CHECK(out.find("hop      ingest -> relay") != std::string::npos);
-    CHECK(out.find("hop      relay -> sink") != std::string::npos);
+    CHECK(out.find("hop      ingest -> filter") != std::string::npos);
+    CHECK(out.find("hop      filter -> features") != std::string::npos);
+    CHECK(out.find("hop      features -> sink") != std::string::npos);
     CHECK(out.find("end to end") != std::string::npos);
   }
 }

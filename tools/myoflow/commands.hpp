@@ -2,13 +2,16 @@
 // The subcommands of the `myoflow` tool, one file each.
 
 #include <string>
+#include <vector>
 
 namespace myoflow::tool {
 
 struct DemoOptions {
-  double duration_s = 10;
+  std::string source = "bundled:?split=test&cycles=0";  // 11 gestures of 5 s, real EMG
+  std::string sets = "spectrogram,tsd";
   std::string transport = "iox";  // of every edge
-  std::string pace = "realtime";
+  std::string pace = "x10";
+  double timeout_s = 600;
   std::string work_dir;           // logs; "" = a fresh folder under /tmp
 };
 int run_demo(const DemoOptions& o);
@@ -22,5 +25,29 @@ struct BenchTransportOptions {
   std::string out_dir = "results/transport";
 };
 int run_bench_transport(const BenchTransportOptions& o);
+
+int run_features_list(const std::vector<std::string>& plugins);
+struct FeaturesCheckOptions {
+  std::string set;
+  std::vector<std::string> plugins;
+  std::vector<std::string> options;  // key=value parameters of the set
+  std::string windows;               // .npy (windows, channels, samples)
+  std::string expected;              // .npy (windows, ...) of the set's values
+  double rate_hz = 1000;
+  double rtol = 1e-9;
+  double atol = 0;
+};
+int run_features_check(const FeaturesCheckOptions& o);
+
+struct ExtractOptions {
+  std::string source;              // a source URI (see docs/ingest.md)
+  std::vector<std::string> sets = {"spectrogram"};
+  std::vector<std::string> options;
+  std::vector<std::string> plugins;
+  std::string filter = "streaming";  // streaming | reference | none
+  double window_ms = 150, hop_ms = 50, block_ms = 10;
+  std::string out_dir;
+};
+int run_extract(const ExtractOptions& o);
 
 }  // namespace myoflow::tool

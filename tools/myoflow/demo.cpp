@@ -1,6 +1,7 @@
-// `myoflow demo`: the main job of the README. Starts RouDi (unless one runs), then the sink, the
-// relay and the ingest of a synthetic signal, each waiting until the one downstream is ready;
-// the stream ends by itself, the sink prints its report, and everything is stopped in order.
+// `myoflow demo`: the main job of the README. Starts RouDi (unless one runs), then the graph
+//   ingest (the bundled 3DC recording) -> filter -> features (spectrogram, tsd) -> sink
+// from the end upstream, each stage once the one downstream of it is ready; the stream ends by
+// itself, every stage drains and exits, and the sink prints the per-stage, per-hop report.
 // (The graph launcher, `myoflow launch`, generalises this to any graph file.)
 
 #include <cstdlib>
@@ -50,13 +51,17 @@ int run_demo(const DemoOptions& o) {
   const std::string bin = executable_dir();
   const std::string t = o.transport;
   const std::vector<std::pair<std::string, std::vector<std::string>>> graph = {
-      {"sink", {bin + "/myoflow-sink", "name=sink", "stage_id=3", "in=relayed", "in.transport=" + t}},
-      {"relay",
-       {bin + "/myoflow-relay", "name=relay", "stage_id=2", "in=raw", "in.transport=" + t, "out=relayed",
+      {"sink", {bin + "/myoflow-sink", "name=sink", "stage_id=4", "in=features", "in.transport=" + t, "type=FeatureFrame",
+                "in.depth=64"}},
+      {"features",
+       {bin + "/myoflow-features", "name=features", "stage_id=3", "in=filtered", "in.transport=" + t, "out=features",
+        "out.transport=" + t, "sets=" + o.sets, "wait_for_subscribers_s=10"}},
+      {"filter",
+       {bin + "/myoflow-filter", "name=filter", "stage_id=2", "in=raw", "in.transport=" + t, "out=filtered",
         "out.transport=" + t, "wait_for_subscribers_s=10"}},
       {"ingest",
-       {bin + "/myoflow-ingest", "name=ingest", "stage_id=1", "source=synthetic", "out=raw", "out.transport=" + t,
-        fmt::format("duration_s={}", o.duration_s), "pace=" + o.pace}},
+       {bin + "/myoflow-ingest", "name=ingest", "stage_id=1", "source=" + o.source, "out=raw", "out.transport=" + t,
+        "pace=" + o.pace}},
   };
   std::vector<Stage> stages;
   for (const auto& [name, argv] : graph) {
@@ -69,8 +74,9 @@ int run_demo(const DemoOptions& o) {
       throw Error(Exit::unavailable, "stage '{}' did not report ready; its log:\n{}", name, read_file(po.stderr_path));
     log::info("{} ready (pid {})", name, stages.back().process.pid());
   }
-  // The sink ends at the end of the stream; give it the stream's duration and a margin.
-  const auto sink_code = stages[0].process.wait(o.duration_s * 4 + 30);
+  // The sink ends at the end of the stream.
+  const auto sink_code = stages[0].process.wait(o.timeout_s);
+  if (!sink_code) log::error("the sink did not see the end of the stream within {} s: stopping the graph", o.timeout_s);
   int worst = sink_code.value_or(static_cast<int>(Exit::software));
   for (auto& s : stages) {
     const auto exited = s.process.wait(5);

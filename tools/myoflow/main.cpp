@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "myoflow/features/pipeline.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/roudi_config.hpp"
@@ -16,8 +17,12 @@ int main(int argc, char** argv) {
   log::set_source("myoflow");
 
   tool::DemoOptions demo;
-  auto* demo_cmd = app.add_subcommand("demo", "run the demo graph (ingest -> relay -> sink) under RouDi and print its summary");
-  demo_cmd->add_option("--duration", demo.duration_s, "seconds of signal")->capture_default_str();
+  auto* demo_cmd = app.add_subcommand(
+      "demo", "run the demo graph (ingest -> filter -> features -> sink) on the bundled recording and print its summary");
+  demo_cmd->add_option("--source", demo.source, "source URI of the ingest stage")->capture_default_str();
+  demo_cmd->add_option("--sets", demo.sets, "feature sets")->capture_default_str();
+  demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
+      ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
   demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor>")->capture_default_str();
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
@@ -35,6 +40,35 @@ int main(int argc, char** argv) {
   bt_cmd->add_option("--paths", bt.paths, "any of iox,dds-shm,dds-udp")->capture_default_str();
   bt_cmd->add_option("--out", bt.out_dir, "folder for results.csv and results.md")->capture_default_str();
 
+  tool::ExtractOptions ex;
+  std::string ex_sets = "spectrogram", ex_options;
+  auto* ex_cmd = app.add_subcommand("extract", "ingest -> filter -> features offline, in one process; one .npy per feature set");
+  ex_cmd->add_option("--source", ex.source, "source URI (docs/ingest.md), e.g. bundled: or 3dc:<root>?participant=1")->required();
+  ex_cmd->add_option("--features", ex_sets, "feature sets, comma-separated")->capture_default_str();
+  ex_cmd->add_option("--options", ex_options, "set parameters, comma-separated <set>.<key>=<value>");
+  ex_cmd->add_option("--plugin", ex.plugins, "feature plug-in library to load (repeatable)");
+  ex_cmd->add_option("--filter", ex.filter, "streaming (the filter stage), reference (per window, b/a) or none")->capture_default_str();
+  ex_cmd->add_option("--window-ms", ex.window_ms, "window length")->capture_default_str();
+  ex_cmd->add_option("--hop-ms", ex.hop_ms, "hop between windows")->capture_default_str();
+  ex_cmd->add_option("--block-ms", ex.block_ms, "block length, as the ingest stage cuts")->capture_default_str();
+  ex_cmd->add_option("--out", ex.out_dir, "output folder")->required();
+
+  auto* feat = app.add_subcommand("features", "feature sets: list them, check one against reference arrays");
+  feat->require_subcommand(1);
+  std::vector<std::string> list_plugins;
+  auto* feat_list = feat->add_subcommand("list", "every registered feature set with its shape and parameters");
+  feat_list->add_option("--plugin", list_plugins, "feature plug-in library to load (repeatable)");
+  tool::FeaturesCheckOptions fc;
+  auto* feat_check = feat->add_subcommand("check", "compare a set's output on windows.npy with expected.npy");
+  feat_check->add_option("--set", fc.set, "feature set name")->required();
+  feat_check->add_option("--plugin", fc.plugins, "feature plug-in library to load (repeatable)");
+  feat_check->add_option("--option", fc.options, "a key=value parameter of the set (repeatable)");
+  feat_check->add_option("--windows", fc.windows, ".npy of shape (windows, channels, samples)")->required();
+  feat_check->add_option("--expected", fc.expected, ".npy of shape (windows, ...) with the set's values")->required();
+  feat_check->add_option("--rate", fc.rate_hz, "sample rate of the windows")->capture_default_str();
+  feat_check->add_option("--rtol", fc.rtol, "relative tolerance")->capture_default_str();
+  feat_check->add_option("--atol", fc.atol, "absolute tolerance")->capture_default_str();
+
   auto* version = app.add_subcommand("version", "print the version and schema version");
 
   CLI11_PARSE(app, argc, argv);
@@ -45,6 +79,13 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (bt_cmd->parsed()) return tool::run_bench_transport(bt);
+    if (ex_cmd->parsed()) {
+      ex.sets = features::split_list(ex_sets);
+      ex.options = features::split_list(ex_options);
+      return tool::run_extract(ex);
+    }
+    if (feat_list->parsed()) return tool::run_features_list(list_plugins);
+    if (feat_check->parsed()) return tool::run_features_check(fc);
     if (version->parsed()) {
       fmt::print("myoflow {} (schema version {})\n", MYOFLOW_VERSION, msg::schema_version);
       return 0;

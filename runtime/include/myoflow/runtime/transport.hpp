@@ -43,6 +43,7 @@ struct PortConfig {
   Backend backend = Backend::iox;
   std::uint32_t depth = 16;                   // subscriber queue / DDS KEEP_LAST history, 1..256
   Overflow overflow = Overflow::drop_oldest;
+  std::uint32_t history = 0;                  // last messages a late subscriber still gets, 0..16
 };
 
 /// What a port has counted since it was created; reported in StageStats.

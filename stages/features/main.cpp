@@ -1,0 +1,147 @@
+// myoflow-features: windows of the input stream -> one FeatureFrame per window and feature set.
+//
+//   myoflow-features in=filtered out=features sets=spectrogram,tsd window_ms=150 hop_ms=50
+//   myoflow-features in=raw filter=reference sets=tsd          # the authors' per-window filter
+//   myoflow-features plugins=./libmyoflow_feature_mav_ratio.so sets=mav_ratio
+//
+// Windows never cross recordings (header recording_id) and restart after a gap. Frames carry
+// the window's place (window_index across the session, recording_window k, first_sample) and
+// the ground-truth label of its centre sample. At the end of the stream a frame with no values
+// and FLAG_END_OF_STREAM follows the last window.
+
+#include <cstring>
+#include <optional>
+
+#include "myoflow/features/pipeline.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/node.hpp"
+#include "myoflow/runtime/trace.hpp"
+
+using namespace myoflow;
+using namespace myoflow::runtime;
+
+namespace {
+
+std::vector<ParamSpec> specs() {
+  auto s = port_params("in", "filtered", "input topic of SampleBlocks");
+  auto out = port_params("out", "features", "output topic of FeatureFrames");
+  s.insert(s.end(), out.begin(), out.end());
+  s.insert(s.end(), {
+                        {"sets", "spectrogram", "feature sets, comma-separated (`myoflow features list`)"},
+                        {"options", "", "set parameters, comma-separated <set>.<key>=<value>"},
+                        {"window_ms", "150", "window length"},
+                        {"hop_ms", "50", "time between window starts"},
+                        {"filter", "none", "none (input already filtered), or reference: each window alone, 8th-order b/a"},
+                        {"low_hz", "20", "reference filter: lower edge"},
+                        {"high_hz", "495", "reference filter: upper edge"},
+                        {"order", "4", "reference filter: Butterworth design order"},
+                        {"plugins", "", "feature plug-in libraries to load, comma-separated paths"},
+                        {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
+                    });
+  return s;
+}
+
+features::PipelineConfig pipeline_config(const Params& p) {
+  features::PipelineConfig c;
+  c.sets = features::split_list(p.str("sets"));
+  c.options = features::split_list(p.str("options"));
+  c.window_ms = p.real("window_ms");
+  c.hop_ms = p.real("hop_ms");
+  c.filter = features::parse_filter_mode(p.str("filter"));
+  c.reference_band.low_hz = p.real("low_hz");
+  c.reference_band.high_hz = p.real("high_hz");
+  c.reference_band.order = static_cast<int>(p.integer("order"));
+  return c;
+}
+
+void run(Node& node) {
+  const Params& p = node.params();
+  for (const auto& path : features::split_list(p.str("plugins"))) features::load_plugin(features::builtin_registry(), path);
+  const auto cfg = pipeline_config(p);
+  features::FeaturePipeline(cfg, 10, 1000.0);  // refuse unknown sets or options before any data arrives
+  auto in = node.subscriber<msg::SampleBlock>("in");
+  auto out = node.publisher<msg::FeatureFrame>("out");
+  if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
+    log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
+  node.ready();
+
+  std::optional<features::FeaturePipeline> pipeline;
+  std::uint64_t window_index = 0, gaps_seen = 0, restarts = 0, undefined = 0;
+  std::uint32_t channels = 0;
+  double rate = 0;
+  while (node.running()) {
+    node.wait();
+    while (auto b = in.take()) {
+      if (b->n_channels != channels || b->sample_rate_hz != rate) {
+        if (b->n_channels < 1 || b->n_channels > msg::max_channels || !(b->sample_rate_hz > 0))
+          throw Error(Exit::data, "block with {} channels at {} Hz on '{}' cannot be windowed", b->n_channels,
+                      b->sample_rate_hz, p.str("in"));
+        if (channels != 0) log::warn("stream changed to {} channels at {} Hz: windowing restarts", b->n_channels, b->sample_rate_hz);
+        pipeline.emplace(cfg, b->n_channels, b->sample_rate_hz);
+        channels = b->n_channels;
+        rate = b->sample_rate_hz;
+        for (std::uint32_t i = 0; i < pipeline->set_names().size(); ++i)
+          if (pipeline->shape(i).size() > msg::max_feature_values)
+            throw Error(Exit::config, "feature set '{}' gives {} values per window; a FeatureFrame holds {}",
+                        pipeline->set_names()[i], pipeline->shape(i).size(), msg::max_feature_values);
+      }
+      if (in.counters().seq.gaps() != gaps_seen) {
+        pipeline->reset();  // a window must not join samples from both sides of a gap
+        gaps_seen = in.counters().seq.gaps();
+      }
+      const bool contiguous = pipeline->push(
+          &b->data[0][0], msg::max_block_samples, std::min(b->n_samples, msg::max_block_samples), b->hdr.recording_id,
+          b->first_sample_index, b->hdr.label, [&](const features::FeatureOutput& o) {
+            auto f = out.loan();
+            if (!f) return;  // counted on the output port
+            continue_trace(f->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
+            f->hdr.label = o.window.label;
+            f->hdr.flags &= ~msg::flag_end_of_stream;
+            f->window_index = window_index;
+            f->recording_window = o.window.recording_window;
+            f->first_sample = o.window.first_sample;
+            f->sample_rate_hz = rate;
+            f->window_samples = pipeline->window_samples();
+            f->feature_set = o.set_id;
+            f->n_dims = o.shape.n_dims;
+            for (std::uint32_t d = 0; d < 3; ++d) f->dims[d] = o.shape.dims[d];
+            const std::uint32_t n = o.shape.size();
+            f->n_values = n;
+            for (std::uint32_t i = 0; i < n; ++i) f->values[i] = static_cast<float>(o.values[i]);
+            f->undefined_values = o.undefined;
+            undefined += o.undefined;
+            std::move(f).publish();
+            if (o.set + 1 == pipeline->set_names().size()) ++window_index;
+          });
+      if (!contiguous) ++restarts;
+      if ((b->hdr.flags & msg::flag_end_of_stream) != 0) {
+        if (auto f = out.loan()) {
+          continue_trace(f->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
+          f->window_index = window_index;
+          f->recording_window = 0;
+          f->first_sample = 0;
+          f->sample_rate_hz = rate;
+          f->window_samples = pipeline->window_samples();
+          f->feature_set = 0;
+          f->n_dims = 1;
+          f->dims[0] = 0;
+          f->dims[1] = f->dims[2] = 1;
+          f->n_values = 0;
+          f->undefined_values = 0;
+          std::move(f).publish();
+        }
+        log::info("end of stream: {} windows, {} undefined values, {} restarts after gaps", window_index, undefined, restarts);
+        node.stop();
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return run_stage(argc, argv, "myoflow-features", "Cuts the stream into windows and computes feature sets on each.",
+                   specs(), run);
+}
