@@ -42,3 +42,7 @@ set_tests_properties("plugin: the example plug-in builds against the installed p
 # doctest names become ctest names and filters: a ';' or '[' in one silently runs no test.
 add_test(NAME "lint: no test name holds a character that breaks ctest"
          COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration")
+
+# The conformance harness a plug-in author uses, run on a built-in against the reference fixtures.
+add_test(NAME "tool: myoflow features check passes htd against the LibEMG fixture and fails a wrong set"
+         COMMAND sh -c "$<TARGET_FILE:myoflow> features check --set htd --windows ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/filter/windows_filtered.npy --expected ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/features/libemg_HTD.npy --rtol 1e-9 && ! $<TARGET_FILE:myoflow> features check --set hjorth --option nothing=1 --windows ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/filter/windows_filtered.npy --expected ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/features/libemg_HTD.npy 2>/dev/null")
