@@ -27,6 +27,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)  # double precision: features match the fixtures to 1e-9
 find_program(IOX_ROUDI iox-roudi REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # CRC-32 and the bundled recording
 
 # Warnings are errors in our own code only; the generated C gets the same set minus the
 # pedantic checks its macros trip.

@@ -10,6 +10,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <type_traits>
 
@@ -116,6 +117,8 @@ template <msg::Topic T> void run_typed(Node& node) {
 
   std::int64_t first_ns = 0, last_ns = 0, next_report = now_ns() + report_ns;
   std::uint64_t samples = 0, first_samples = 0, window_messages = 0;
+  std::uint64_t labelled = 0, correct = 0, undecided = 0;  // Prediction: against the ground-truth label
+  std::map<std::uint64_t, std::uint64_t> versions;          // Prediction: windows per model version
   bool end = false;
   while (node.running() && !end) {
     node.wait();
@@ -132,6 +135,14 @@ template <msg::Topic T> void run_typed(Node& node) {
         first_samples = samples_of(*block);  // rates count what arrived after the first arrival
       }
       samples += samples_of(*block);
+      if constexpr (std::is_same_v<T, msg::Prediction>)
+        if (block->n_classes > 0) ++versions[block->model_version];
+      if constexpr (std::is_same_v<T, msg::Prediction>)
+        if (block->n_classes > 0 && block->hdr.label >= 0) {
+          ++labelled;
+          correct += block->gesture == block->hdr.label ? 1 : 0;
+          undecided += block->gesture < 0 ? 1 : 0;
+        }
       if constexpr (std::is_same_v<T, msg::FeatureFrame>)
         if (dump) dump->add(*block);
       ++window_messages;
@@ -158,6 +169,10 @@ template <msg::Topic T> void run_typed(Node& node) {
              report.messages(), span_s, rate, sample_rate, in.counters().seq.gaps(),
              in.counters().seq.out_of_order(), in.counters().dropped, end ? "" : " (stopped before end of stream)",
              report.table(node.name()));
+  for (const auto& [v, n] : versions) fmt::print("model version {}: {} windows\n", v, n);
+  if (labelled > 0)
+    fmt::print("accuracy {:.2f} % over {} windows with a ground-truth label ({} without a decision)\n",
+               100.0 * static_cast<double>(correct) / static_cast<double>(labelled), labelled, undecided);
   std::fflush(stdout);
   if (dump) dump->write();
 }

@@ -1,6 +1,7 @@
 #pragma once
 // The subcommands of the `myoflow` tool, one file each.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -49,5 +50,40 @@ struct ExtractOptions {
   std::string out_dir;
 };
 int run_extract(const ExtractOptions& o);
+
+/// What a model file says about the data it reads (model_file.hpp ModelMeta).
+struct ModelCommonOptions {
+  std::string feature_set = "tsd";
+  std::string filter = "streaming";
+  double window_ms = 150, hop_ms = 50, sample_rate_hz = 1000;
+  std::uint32_t n_channels = 10;
+  std::vector<std::string> class_names;  // default "0".."K-1"
+  std::string training_data;
+  std::uint64_t version = 1;
+};
+int run_model_info(const std::string& path);
+struct ModelImportOptions {
+  std::string state_dict;  // folder: one .npy per state_dict key
+  std::string architecture = "tsd-dnn";
+  std::size_t n_classes = 11, n_inputs = 385;
+  std::string out;
+  ModelCommonOptions common;
+};
+int run_model_import(const ModelImportOptions& o);
+struct FitLdaOptions {
+  std::string features, labels, out;
+  ModelCommonOptions common;
+};
+int run_fit_lda(const FitLdaOptions& o);
+struct PredictOptions {
+  std::string model, features, out, labels;
+};
+int run_predict(const PredictOptions& o);
+struct ModelPublishOptions {
+  std::string file, topic = "model", transport = "iox";
+  double wait_s = 10;
+  bool corrupt = false;  // flip a byte after the CRC: what a receiver must reject (tests)
+};
+int run_model_publish(const ModelPublishOptions& o);
 
 }  // namespace myoflow::tool

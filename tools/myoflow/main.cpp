@@ -69,6 +69,50 @@ int main(int argc, char** argv) {
   feat_check->add_option("--rtol", fc.rtol, "relative tolerance")->capture_default_str();
   feat_check->add_option("--atol", fc.atol, "absolute tolerance")->capture_default_str();
 
+  auto add_common = [](CLI::App* c, tool::ModelCommonOptions& m) {
+    c->add_option("--feature-set", m.feature_set, "feature set the model reads")->capture_default_str();
+    c->add_option("--filter", m.filter, "filter mode of those features: streaming, reference, none")->capture_default_str();
+    c->add_option("--window-ms", m.window_ms, "window length")->capture_default_str();
+    c->add_option("--hop-ms", m.hop_ms, "hop")->capture_default_str();
+    c->add_option("--channels", m.n_channels, "channels")->capture_default_str();
+    c->add_option("--rate", m.sample_rate_hz, "sample rate")->capture_default_str();
+    c->add_option("--class-name", m.class_names, "class names in class order (repeatable)");
+    c->add_option("--training-data", m.training_data, "what the model was trained on");
+    c->add_option("--version", m.version, "model version")->capture_default_str();
+  };
+  auto* model_cmd = app.add_subcommand("model", "model files: show, import a PyTorch state_dict, fit an LDA");
+  model_cmd->require_subcommand(1);
+  std::string info_path;
+  auto* model_info = model_cmd->add_subcommand("info", "architecture, parameter count and provenance of a model file");
+  model_info->add_option("file", info_path, "model file")->required();
+  tool::ModelImportOptions mi;
+  auto* model_import = model_cmd->add_subcommand("import", "a PyTorch state_dict (one .npy per key) into a model file");
+  model_import->add_option("--state-dict", mi.state_dict, "folder of <key>.npy")->required();
+  model_import->add_option("--architecture", mi.architecture, "tsd-dnn or spectrogram-convnet")->capture_default_str();
+  model_import->add_option("--classes", mi.n_classes, "number of classes")->capture_default_str();
+  model_import->add_option("--inputs", mi.n_inputs, "TSD DNN input length")->capture_default_str();
+  model_import->add_option("--out", mi.out, "model file to write")->required();
+  add_common(model_import, mi.common);
+  tool::FitLdaOptions fl;
+  auto* fit_lda = model_cmd->add_subcommand("fit-lda", "fit an LDA (scikit-learn's svd solver) on extracted features");
+  fit_lda->add_option("--features", fl.features, ".npy (windows, ...) from myoflow extract")->required();
+  fit_lda->add_option("--labels", fl.labels, "labels.npy from myoflow extract")->required();
+  fit_lda->add_option("--out", fl.out, "model file to write")->required();
+  add_common(fit_lda, fl.common);
+  tool::ModelPublishOptions mp;
+  auto* model_publish = model_cmd->add_subcommand("publish", "send a model file to running infer stages as a ModelUpdate");
+  model_publish->add_option("file", mp.file, "model file")->required();
+  model_publish->add_option("--topic", mp.topic, "ModelUpdate topic")->capture_default_str();
+  model_publish->add_option("--transport", mp.transport, "iox or dds")->capture_default_str();
+  model_publish->add_option("--wait", mp.wait_s, "seconds to wait for a subscriber")->capture_default_str();
+  model_publish->add_flag("--corrupt", mp.corrupt, "flip one byte after the checksum (to test rejection)");
+  tool::PredictOptions pr;
+  auto* predict = app.add_subcommand("predict", "class probabilities of every window of a feature .npy (eval mode, batched)");
+  predict->add_option("--model", pr.model, "model file")->required();
+  predict->add_option("--features", pr.features, ".npy (windows, ...)")->required();
+  predict->add_option("--out", pr.out, "probabilities .npy (windows, classes)")->required();
+  predict->add_option("--labels", pr.labels, "labels.npy: also print the accuracy");
+
   auto* version = app.add_subcommand("version", "print the version and schema version");
 
   CLI11_PARSE(app, argc, argv);
@@ -85,6 +129,11 @@ int main(int argc, char** argv) {
       return tool::run_extract(ex);
     }
     if (feat_list->parsed()) return tool::run_features_list(list_plugins);
+    if (model_info->parsed()) return tool::run_model_info(info_path);
+    if (model_import->parsed()) return tool::run_model_import(mi);
+    if (fit_lda->parsed()) return tool::run_fit_lda(fl);
+    if (predict->parsed()) return tool::run_predict(pr);
+    if (model_publish->parsed()) return tool::run_model_publish(mp);
     if (feat_check->parsed()) return tool::run_features_check(fc);
     if (version->parsed()) {
       fmt::print("myoflow {} (schema version {})\n", MYOFLOW_VERSION, msg::schema_version);

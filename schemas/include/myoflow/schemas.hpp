@@ -37,6 +37,7 @@ inline constexpr std::uint32_t flag_end_of_stream = myoflow_msg_FLAG_END_OF_STRE
 inline constexpr std::uint32_t max_channels = myoflow_msg_MAX_CHANNELS;
 inline constexpr std::uint32_t max_block_samples = myoflow_msg_MAX_BLOCK_SAMPLES;
 inline constexpr std::uint32_t max_feature_values = myoflow_msg_MAX_FEATURE_VALUES;
+inline constexpr std::uint32_t max_classes = myoflow_msg_MAX_CLASSES;
 
 /// Name (as it appears in graph files and iceoryx service strings) and DDS descriptor of a type.
 template <class T> struct TypeTraits;

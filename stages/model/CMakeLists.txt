@@ -1,0 +1,12 @@
+# myoflow::model — the networks (Spectrogram ConvNet, TSD DNN) on Eigen, LDA and model files.
+find_package(ZLIB REQUIRED)  # model files: zlib's CRC-32 (imported targets are per directory, ingest's is not visible here)
+file(GLOB MYOFLOW_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(myoflow_model ${MYOFLOW_MODEL_SOURCES})
+add_library(myoflow::model ALIAS myoflow_model)
+target_include_directories(myoflow_model PUBLIC include)
+target_link_libraries(myoflow_model PUBLIC Eigen3::Eigen myoflow::runtime PRIVATE ZLIB::ZLIB)
+myoflow_warnings(myoflow_model)
+# The GEMM micro-kernel alone is built for AVX2 + FMA and only called when the CPU has both
+# (src/gemm.hpp); it includes no Eigen or standard-library templates, so nothing compiled for
+# AVX2 can be merged into the code the rest of the project runs.
+set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")

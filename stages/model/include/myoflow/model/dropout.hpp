@@ -1,0 +1,52 @@
+#pragma once
+// Dropout, seeded. Train mode with p > 0: each element (element-wise, nn.Dropout) or each whole
+// feature map of each example (channel-wise, nn.Dropout2d: one draw per (example, channel),
+// shared by all h*w positions) is zeroed with probability p and the survivors are scaled by
+// 1 / (1 - p). Eval mode, or p = 0: the identity, and the input view is returned as it is.
+//
+// Randomness: std::mt19937_64 seeded at construction (reseed() restarts it); one 64-bit draw per
+// decision, kept when (draw >> 11) * 2^-53 >= p. Same seed, same masks, on every platform.
+//
+// State kept for backward (training issue): mask(), the factor (0 or 1/(1-p)) applied to each
+// element (element-wise, rows x c) or each (example, channel) (channel-wise, n x c) in the last
+// train forward; empty when the layer was the identity. dX = dY * mask.
+// Allocation: only for a batch larger than any reserved or seen before. Not thread-safe.
+
+#include <cstddef>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "myoflow/model/tensor.hpp"
+
+namespace myoflow::model {
+
+struct DropoutConfig {
+  float p = 0.5f;             // drop probability, [0, 1]
+  bool channel_wise = false;  // true: Dropout2d
+  std::uint64_t seed = 0;
+};
+
+class Dropout {
+ public:
+  /// Throws Error(usage) unless 0 <= p <= 1.
+  explicit Dropout(const DropoutConfig& cfg);
+  const DropoutConfig& config() const noexcept { return cfg_; }
+  /// Changes p (e.g. 0 to reproduce a deterministic train-mode forward). Throws like the constructor.
+  void set_probability(float p);
+  void reseed(std::uint64_t seed) noexcept { rng_.seed(seed); }
+  void reserve(std::size_t max_numel) {
+    out_.reserve(max_numel);
+    mask_.reserve(max_numel);
+  }
+  ConstTensorView forward(ConstTensorView in, Mode mode);
+  const std::vector<float>& mask() const noexcept { return mask_; }
+
+ private:
+  DropoutConfig cfg_;
+  std::mt19937_64 rng_;
+  std::vector<float> mask_;  // see above
+  Tensor out_;               // same dims as the input
+};
+
+}  // namespace myoflow::model

@@ -1,0 +1,46 @@
+#pragma once
+// Weight normalisation (Salimans & Kingma 2016; torch.nn.utils.weight_norm, dim 0):
+//
+//   w[o][...] = g[o] * v[o][...] / ||v[o]||,   ||v[o]|| = sqrt(sum over all dims but 0 of v^2)
+//
+// per output unit o. Learnable: v (the layer's weight shape), g (out, 1, ...). The effective
+// weight w is recomputed from them (PyTorch does it on every forward; here on every train-mode
+// forward and whenever the parameters changed). The norm is accumulated in double.
+//
+// Layout: v and w [out][fan_in] row-major, fan_in = the product of all dims but 0 in PyTorch
+// order (conv: in*kh*kw, index (ic*kh + y)*kw + x); g [out].
+//
+// Backward (training issue): with gw = dL/dw and n = ||v[o]||, dL/dg = <gw, v> / n and
+// dL/dv = (g / n) * (gw - (dL/dg / n) * v); norms() keeps n from the last compute().
+
+#include <cstddef>
+#include <vector>
+
+namespace myoflow::model {
+
+class WeightNorm {
+ public:
+  WeightNorm() = default;
+  /// v of `out` rows by `fan_in` values; v and g start at zero (set them by name).
+  WeightNorm(std::size_t out, std::size_t fan_in);
+
+  std::size_t out() const noexcept { return out_; }
+  std::size_t fan_in() const noexcept { return fan_in_; }
+  float* v() noexcept { return v_.data(); }  // [out][fan_in]
+  float* g() noexcept { return g_.data(); }  // [out]
+  const float* v() const noexcept { return v_.data(); }
+  const float* g() const noexcept { return g_.data(); }
+  /// ||v[o]|| from the last compute(), [out].
+  const std::vector<double>& norms() const noexcept { return norm_; }
+
+  /// Writes the effective weight w [out][fan_in]. A zero row of v gives a non-finite row (as PyTorch).
+  void compute(float* w) noexcept;
+
+ private:
+  std::size_t out_ = 0, fan_in_ = 0;
+  std::vector<float> v_;      // [out][fan_in]
+  std::vector<float> g_;      // [out]
+  std::vector<double> norm_;  // [out], from the last compute()
+};
+
+}  // namespace myoflow::model

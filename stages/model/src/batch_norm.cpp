@@ -1,0 +1,121 @@
+#include "myoflow/model/batch_norm.hpp"
+
+#include <cassert>
+#include <cmath>
+
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::model {
+
+BatchNorm::BatchNorm(const BatchNormConfig& cfg) : cfg_(cfg) {
+  if (cfg.channels == 0 || !(cfg.eps > 0.0) || !(cfg.momentum >= 0.0 && cfg.momentum <= 1.0))
+    throw Error(Exit::usage, "batch norm: channels {} must be > 0, eps {} > 0, momentum {} in [0, 1]", cfg.channels,
+                cfg.eps, cfg.momentum);
+  const std::size_t c = cfg.channels;
+  gamma_.resize(c);
+  beta_.resize(c);
+  running_mean_.resize(c);
+  running_var_.resize(c);
+  scale_.resize(c);
+  shift_.resize(c);
+  sum_.resize(c);
+  sq_.resize(c);
+  mean_.resize(c);
+  inv_std_.resize(c);
+  reset();
+  reserve(1);
+}
+
+void BatchNorm::reset() noexcept {
+  for (std::size_t j = 0; j < cfg_.channels; ++j) {
+    gamma_[j] = 1.0f;
+    beta_[j] = 0.0f;
+    running_mean_[j] = 0.0f;
+    running_var_[j] = 1.0f;
+  }
+  num_batches_tracked_ = 0;
+  stale_ = true;
+}
+
+void BatchNorm::reserve(std::size_t max_rows) {
+  out_.reserve(max_rows * cfg_.channels);
+  x_hat_.reserve(max_rows * cfg_.channels);
+}
+
+void BatchNorm::prepare_eval() {
+  for (std::size_t j = 0; j < cfg_.channels; ++j) {
+    const double s = static_cast<double>(gamma_[j]) / std::sqrt(static_cast<double>(running_var_[j]) + cfg_.eps);
+    scale_[j] = static_cast<float>(s);
+    shift_[j] = static_cast<float>(static_cast<double>(beta_[j]) - static_cast<double>(running_mean_[j]) * s);
+  }
+  stale_ = false;
+}
+
+ConstTensorView BatchNorm::forward(ConstTensorView in, Mode mode) {
+  assert(in.dims.c == cfg_.channels);
+  const std::size_t rows = in.dims.rows(), c = cfg_.channels;
+  out_.resize(in.dims);
+  auto x = in.matrix().array();
+  auto y = out_.view().matrix().array();
+  using RowArray = Eigen::Array<float, 1, Eigen::Dynamic>;
+  using ConstRowMap = Eigen::Map<const RowArray>;
+
+  if (mode == Mode::eval) {
+    if (stale_) prepare_eval();
+    const ConstRowMap scale(scale_.data(), static_cast<Eigen::Index>(c));
+    const ConstRowMap shift(shift_.data(), static_cast<Eigen::Index>(c));
+    y = (x.rowwise() * scale).rowwise() + shift;
+    return out_.view();
+  }
+
+  if (rows < 2)
+    throw Error(Exit::usage, "batch norm: a train-mode forward needs more than 1 value per channel, got {} row(s)",
+                rows);
+  // Two passes in double: mean, then the mean squared deviation (biased variance).
+  for (std::size_t j = 0; j < c; ++j) sum_[j] = sq_[j] = 0.0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* xr = in.data + r * c;
+    for (std::size_t j = 0; j < c; ++j) sum_[j] += static_cast<double>(xr[j]);
+  }
+  const double inv_rows = 1.0 / static_cast<double>(rows);
+  for (std::size_t j = 0; j < c; ++j) sum_[j] *= inv_rows;  // now the mean
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* xr = in.data + r * c;
+    for (std::size_t j = 0; j < c; ++j) {
+      const double d = static_cast<double>(xr[j]) - sum_[j];
+      sq_[j] += d * d;
+    }
+  }
+  const double m = cfg_.momentum;
+  const double unbias = static_cast<double>(rows) / static_cast<double>(rows - 1);
+  for (std::size_t j = 0; j < c; ++j) {
+    const double var = sq_[j] * inv_rows;
+    mean_[j] = static_cast<float>(sum_[j]);
+    inv_std_[j] = static_cast<float>(1.0 / std::sqrt(var + cfg_.eps));
+    running_mean_[j] = static_cast<float>((1.0 - m) * static_cast<double>(running_mean_[j]) + m * sum_[j]);
+    running_var_[j] = static_cast<float>((1.0 - m) * static_cast<double>(running_var_[j]) + m * var * unbias);
+  }
+  ++num_batches_tracked_;
+  stale_ = true;
+
+  x_hat_.resize({rows, 1, 1, c});
+  auto xh = x_hat_.view().matrix().array();
+  const ConstRowMap mean(mean_.data(), static_cast<Eigen::Index>(c));
+  const ConstRowMap inv_std(inv_std_.data(), static_cast<Eigen::Index>(c));
+  const ConstRowMap gamma(gamma_.data(), static_cast<Eigen::Index>(c));
+  const ConstRowMap beta(beta_.data(), static_cast<Eigen::Index>(c));
+  xh = (x.rowwise() - mean).rowwise() * inv_std;
+  y = (xh.rowwise() * gamma).rowwise() + beta;
+  return out_.view();
+}
+
+void BatchNorm::collect(const std::string& prefix, std::vector<TensorRef>& out) {
+  const Shape s{cfg_.channels};
+  out.push_back({prefix + "weight", s, TensorKind::parameter, gamma_.data(), nullptr});
+  out.push_back({prefix + "bias", s, TensorKind::parameter, beta_.data(), nullptr});
+  out.push_back({prefix + "running_mean", s, TensorKind::buffer, running_mean_.data(), nullptr});
+  out.push_back({prefix + "running_var", s, TensorKind::buffer, running_var_.data(), nullptr});
+  out.push_back({prefix + "num_batches_tracked", {}, TensorKind::buffer, nullptr, &num_batches_tracked_});
+}
+
+}  // namespace myoflow::model

@@ -1,0 +1,116 @@
+#include "myoflow/model/conv2d.hpp"
+
+#include <cassert>
+#include <cmath>
+#include <cstring>
+
+#include "gemm.hpp"
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::model {
+
+Conv2d::Conv2d(const Conv2dConfig& cfg, std::size_t in_h, std::size_t in_w) : cfg_(cfg), in_h_(in_h), in_w_(in_w) {
+  if (cfg.in_channels == 0 || cfg.out_channels == 0 || cfg.kernel_h == 0 || cfg.kernel_w == 0 || in_h == 0 ||
+      in_w == 0)
+    throw Error(Exit::usage, "conv2d: zero extent (in {} x {} x {}, out {}, kernel {} x {})", cfg.in_channels, in_h,
+                in_w, cfg.out_channels, cfg.kernel_h, cfg.kernel_w);
+  if (cfg.kernel_h > in_h || cfg.kernel_w > in_w)
+    throw Error(Exit::usage, "conv2d: kernel {} x {} is larger than the input {} x {} (no padding)", cfg.kernel_h,
+                cfg.kernel_w, in_h, in_w);
+  out_h_ = in_h - cfg.kernel_h + 1;
+  out_w_ = in_w - cfg.kernel_w + 1;
+  fan_in_ = cfg.in_channels * cfg.kernel_h * cfg.kernel_w;
+  whole_input_ = cfg.kernel_h == in_h && cfg.kernel_w == in_w;
+  if (cfg.weight_norm) wn_ = WeightNorm(cfg.out_channels, fan_in_);
+  weight_.assign(cfg.out_channels * fan_in_, 0.0f);
+  bias_.assign(cfg.bias ? cfg.out_channels : 0, 0.0f);
+  packed_.assign(fan_in_ * cfg.out_channels, 0.0f);
+  reserve(1);
+}
+
+void Conv2d::reserve(std::size_t max_batch) {
+  const std::size_t rows = max_batch * out_h_ * out_w_;
+  if (!whole_input_) col_.reserve(rows * fan_in_);
+  out_.reserve(rows * cfg_.out_channels);
+}
+
+void Conv2d::prepare() {
+  if (cfg_.weight_norm) wn_.compute(weight_.data());
+  const std::size_t out = cfg_.out_channels, in = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
+  for (std::size_t o = 0; o < out; ++o)
+    for (std::size_t c = 0; c < in; ++c)
+      for (std::size_t u = 0; u < kh; ++u)
+        for (std::size_t t = 0; t < kw; ++t)
+          packed_[((u * kw + t) * in + c) * out + o] = weight_[((o * in + c) * kh + u) * kw + t];
+  stale_ = false;
+}
+
+ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
+  assert(in.dims == input_dims(in.dims.n));
+  if (mode == Mode::train || stale_) prepare();
+  const std::size_t n = in.dims.n;
+  const std::size_t cin = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
+  out_.resize(output_dims(n));
+
+  const float* a = in.data;  // im2col matrix [n*oh*ow][fan_in]
+  if (whole_input_) {
+    col_.resize({0, 1, 1, fan_in_});
+  } else {
+    col_.resize({n * out_h_ * out_w_, 1, 1, fan_in_});
+    float* col = col_.data();
+    const std::size_t run = kw * cin;  // one kernel row of the input is contiguous in NHWC
+    for (std::size_t i = 0; i < n; ++i) {
+      const float* xi = in.example(i);  // [in_h][in_w][cin]
+      for (std::size_t y = 0; y < out_h_; ++y)
+        for (std::size_t x = 0; x < out_w_; ++x) {
+          float* row = col + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
+          for (std::size_t u = 0; u < kh; ++u)
+            std::memcpy(row + u * run, xi + ((y + u) * in_w_ + x) * cin, run * sizeof(float));
+        }
+    }
+    a = col;
+  }
+  detail::gemm()(n * out_h_ * out_w_, cfg_.out_channels, fan_in_, a, fan_in_, packed_.data(), cfg_.out_channels,
+                 cfg_.bias ? bias_.data() : nullptr, out_.data(), cfg_.out_channels);
+  return out_.view();
+}
+
+void Conv2d::initialise(std::mt19937_64& rng) {
+  const float bound = 1.0f / std::sqrt(static_cast<float>(fan_in_));
+  std::uniform_real_distribution<float> u(-bound, bound);
+  float* w = cfg_.weight_norm ? wn_.v() : weight_.data();
+  for (std::size_t i = 0; i < weight_.size(); ++i) w[i] = u(rng);
+  for (auto& b : bias_) b = u(rng);
+  if (cfg_.weight_norm)
+    for (std::size_t o = 0; o < cfg_.out_channels; ++o) {
+      double ss = 0.0;
+      for (std::size_t i = 0; i < fan_in_; ++i) {
+        const double wi = static_cast<double>(w[o * fan_in_ + i]);
+        ss += wi * wi;
+      }
+      wn_.g()[o] = static_cast<float>(std::sqrt(ss));
+    }
+  stale_ = true;
+}
+
+void Conv2d::collect(const std::string& prefix, std::vector<TensorRef>& out) {
+  const Shape wshape{cfg_.out_channels, cfg_.in_channels, cfg_.kernel_h, cfg_.kernel_w};
+  if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_channels}, TensorKind::parameter, bias_.data(), nullptr});
+  if (cfg_.weight_norm) {
+    out.push_back({prefix + "weight_g", {cfg_.out_channels, 1, 1, 1}, TensorKind::parameter, wn_.g(), nullptr});
+    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr});
+  } else {
+    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr});
+  }
+}
+
+const std::vector<float>& Conv2d::effective_weight() {
+  if (stale_) prepare();
+  return weight_;
+}
+
+std::size_t Conv2d::parameter_count() const noexcept {
+  return weight_.size() + bias_.size() + (cfg_.weight_norm ? cfg_.out_channels : 0);
+}
+
+}  // namespace myoflow::model

@@ -1,0 +1,41 @@
+#include "myoflow/model/dropout.hpp"
+
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::model {
+
+Dropout::Dropout(const DropoutConfig& cfg) : cfg_(cfg), rng_(cfg.seed) { set_probability(cfg.p); }
+
+void Dropout::set_probability(float p) {
+  if (!(p >= 0.0f && p <= 1.0f)) throw Error(Exit::usage, "dropout: p {} must be in [0, 1]", static_cast<double>(p));
+  cfg_.p = p;
+}
+
+ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
+  if (mode == Mode::eval || cfg_.p == 0.0f) {
+    mask_.clear();
+    return in;
+  }
+  const double p = static_cast<double>(cfg_.p);
+  const float keep = cfg_.p >= 1.0f ? 0.0f : 1.0f / (1.0f - cfg_.p);
+  const std::size_t c = in.dims.c;
+  const std::size_t spatial = in.dims.h * in.dims.w;
+  const std::size_t decisions = cfg_.channel_wise ? in.dims.n * c : in.dims.numel();
+  mask_.resize(decisions);
+  for (auto& m : mask_) m = static_cast<double>(rng_() >> 11) * 0x1.0p-53 >= p ? keep : 0.0f;
+
+  out_.resize(in.dims);
+  float* y = out_.data();
+  if (!cfg_.channel_wise) {
+    for (std::size_t i = 0; i < decisions; ++i) y[i] = in.data[i] * mask_[i];
+  } else {
+    for (std::size_t i = 0; i < in.dims.n; ++i)
+      for (std::size_t s = 0; s < spatial; ++s) {
+        const std::size_t base = (i * spatial + s) * c;
+        for (std::size_t j = 0; j < c; ++j) y[base + j] = in.data[base + j] * mask_[i * c + j];
+      }
+  }
+  return out_.view();
+}
+
+}  // namespace myoflow::model

@@ -1,0 +1,80 @@
+#include "myoflow/model/linear.hpp"
+
+#include <cassert>
+#include <cmath>
+
+#include "gemm.hpp"
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::model {
+
+Linear::Linear(const LinearConfig& cfg) : cfg_(cfg) {
+  if (cfg.in_features == 0 || cfg.out_features == 0)
+    throw Error(Exit::usage, "linear: zero extent ({} -> {})", cfg.in_features, cfg.out_features);
+  if (cfg.weight_norm) wn_ = WeightNorm(cfg.out_features, cfg.in_features);
+  weight_.assign(cfg.out_features * cfg.in_features, 0.0f);
+  bias_.assign(cfg.bias ? cfg.out_features : 0, 0.0f);
+  packed_.assign(cfg.in_features * cfg.out_features, 0.0f);
+  reserve(1);
+}
+
+void Linear::reserve(std::size_t max_rows) { out_.reserve(max_rows * cfg_.out_features); }
+
+void Linear::prepare() {
+  if (cfg_.weight_norm) wn_.compute(weight_.data());
+  const std::size_t in = cfg_.in_features, out = cfg_.out_features;
+  for (std::size_t o = 0; o < out; ++o)
+    for (std::size_t i = 0; i < in; ++i) packed_[i * out + o] = weight_[o * in + i];
+  stale_ = false;
+}
+
+ConstTensorView Linear::forward(ConstTensorView in, Mode mode) {
+  assert(in.dims.c == cfg_.in_features);
+  if (mode == Mode::train || stale_) prepare();
+  out_.resize({in.dims.n, in.dims.h, in.dims.w, cfg_.out_features});
+  detail::gemm()(in.dims.rows(), cfg_.out_features, cfg_.in_features, in.data, cfg_.in_features, packed_.data(),
+                 cfg_.out_features, cfg_.bias ? bias_.data() : nullptr, out_.data(), cfg_.out_features);
+  return out_.view();
+}
+
+void Linear::initialise(std::mt19937_64& rng) {
+  const float bound = 1.0f / std::sqrt(static_cast<float>(cfg_.in_features));
+  std::uniform_real_distribution<float> u(-bound, bound);
+  float* w = cfg_.weight_norm ? wn_.v() : weight_.data();
+  for (std::size_t i = 0; i < weight_.size(); ++i) w[i] = u(rng);
+  for (auto& b : bias_) b = u(rng);
+  if (cfg_.weight_norm)
+    for (std::size_t o = 0; o < cfg_.out_features; ++o) {
+      double ss = 0.0;
+      for (std::size_t i = 0; i < cfg_.in_features; ++i) {
+        const double wi = static_cast<double>(w[o * cfg_.in_features + i]);
+        ss += wi * wi;
+      }
+      wn_.g()[o] = static_cast<float>(std::sqrt(ss));
+    }
+  stale_ = true;
+}
+
+void Linear::collect(const std::string& prefix, std::vector<TensorRef>& out) {
+  const Shape wshape{cfg_.out_features, cfg_.in_features};
+  if (cfg_.weight_norm) {
+    if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr});
+    out.push_back({prefix + "weight_g", {cfg_.out_features, 1}, TensorKind::parameter, wn_.g(), nullptr});
+    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr});
+  } else {
+    // nn.Linear registers weight before bias.
+    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr});
+    if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr});
+  }
+}
+
+const std::vector<float>& Linear::effective_weight() {
+  if (stale_) prepare();
+  return weight_;
+}
+
+std::size_t Linear::parameter_count() const noexcept {
+  return weight_.size() + bias_.size() + (cfg_.weight_norm ? cfg_.out_features : 0);
+}
+
+}  // namespace myoflow::model

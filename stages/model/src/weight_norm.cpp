@@ -1,0 +1,22 @@
+#include "myoflow/model/weight_norm.hpp"
+
+#include <cmath>
+
+namespace myoflow::model {
+
+WeightNorm::WeightNorm(std::size_t out, std::size_t fan_in)
+    : out_(out), fan_in_(fan_in), v_(out * fan_in, 0.0f), g_(out, 0.0f), norm_(out, 0.0) {}
+
+void WeightNorm::compute(float* w) noexcept {
+  for (std::size_t o = 0; o < out_; ++o) {
+    const float* vo = v_.data() + o * fan_in_;
+    double ss = 0.0;
+    for (std::size_t i = 0; i < fan_in_; ++i) ss += static_cast<double>(vo[i]) * static_cast<double>(vo[i]);
+    norm_[o] = std::sqrt(ss);
+    const double scale = static_cast<double>(g_[o]) / norm_[o];
+    float* wo = w + o * fan_in_;
+    for (std::size_t i = 0; i < fan_in_; ++i) wo[i] = static_cast<float>(scale * static_cast<double>(vo[i]));
+  }
+}
+
+}  // namespace myoflow::model
