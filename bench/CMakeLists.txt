@@ -6,3 +6,8 @@ find_package(benchmark REQUIRED)
 add_executable(myoflow-bench-compute compute/compute_bench.cpp)
 target_link_libraries(myoflow-bench-compute PRIVATE myoflow::features myoflow::filter benchmark::benchmark)
 myoflow_warnings(myoflow-bench-compute)
+
+add_executable(myoflow-bench-inference inference/inference_bench.cpp)
+target_link_libraries(myoflow-bench-inference PRIVATE myoflow::model myoflow::runtime)
+target_compile_definitions(myoflow-bench-inference PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+myoflow_warnings(myoflow-bench-inference)
