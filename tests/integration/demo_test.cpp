@@ -11,7 +11,7 @@ using namespace myoflow::runtime;
 
 TEST_SUITE("integration.demo") {
 
-TEST_CASE("myoflow demo runs two bundled recordings to their end and reports every stage and hop with no gaps") {
+TEST_CASE("myoflow demo calibrates, runs two bundled recordings to their end and reports accuracy and every hop") {
   const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-demo-test").string();
   std::filesystem::create_directories(dir);
   for (const std::string transport : {"iox", "dds"}) {
@@ -19,7 +19,8 @@ TEST_CASE("myoflow demo runs two bundled recordings to their end and reports eve
     ChildProcess::Options o;
     o.stdout_path = dir + "/demo-" + transport + ".out";
     o.stderr_path = dir + "/demo-" + transport + ".log";
-    auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--source", "bundled:?split=test&cycles=0&gestures=0-1",
+    auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--train-source", "bundled:?split=train&cycles=0,1",
+                                     "--source", "bundled:?split=test&cycles=0&gestures=0-1",
                                      "--pace", "x10", "--transport", transport, "--work-dir", dir + "/" + transport},
                                     o);
     const auto code = demo.wait(120);
@@ -32,7 +33,9 @@ TEST_CASE("myoflow demo runs two bundled recordings to their end and reports eve
     CHECK(out.find("compute  ingest") != std::string::npos);
     CHECK(out.find("hop      ingest -> filter") != std::string::npos);
     CHECK(out.find("hop      filter -> features") != std::string::npos);
-    CHECK(out.find("hop      features -> sink") != std::string::npos);
+    CHECK(out.find("hop      features -> infer") != std::string::npos);
+    CHECK(out.find("hop      infer -> sink") != std::string::npos);
+    CHECK(out.find("accuracy ") != std::string::npos);
     CHECK(out.find("end to end") != std::string::npos);
   }
 }

@@ -8,8 +8,9 @@
 namespace myoflow::tool {
 
 struct DemoOptions {
-  std::string source = "bundled:?split=test&cycles=0";  // 11 gestures of 5 s, real EMG
-  std::string sets = "spectrogram,tsd";
+  std::string train_source = "bundled:?split=train";    // calibration: the labelled session
+  std::string source = "bundled:?split=test&cycles=0";  // played through the graph: 11 gestures of 5 s, real EMG
+  std::string features = "tsd";
   std::string transport = "iox";  // of every edge
   std::string pace = "x10";
   double timeout_s = 600;

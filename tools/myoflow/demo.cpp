@@ -1,7 +1,10 @@
-// `myoflow demo`: the main job of the README. Starts RouDi (unless one runs), then the graph
-//   ingest (the bundled 3DC recording) -> filter -> features (spectrogram, tsd) -> sink
+// `myoflow demo`: the main job of the README. Calibrates an LDA on the bundled participant's
+// `train` block (myoflow extract, then myoflow model fit-lda: the classic baseline), starts
+// RouDi (unless one runs), then the graph
+//   ingest (the bundled `test` block) -> filter -> features -> infer (that LDA) -> sink
 // from the end upstream, each stage once the one downstream of it is ready; the stream ends by
-// itself, every stage drains and exits, and the sink prints the per-stage, per-hop report.
+// itself, every stage drains and exits, and the sink prints the accuracy against the recorded
+// gestures and the per-stage, per-hop latency report.
 // (The graph launcher, `myoflow launch`, generalises this to any graph file.)
 
 #include <cstdlib>
@@ -50,12 +53,32 @@ int run_demo(const DemoOptions& o) {
   }
   const std::string bin = executable_dir();
   const std::string t = o.transport;
+  // Calibration: features of the labelled session, and an LDA on them.
+  for (const auto& [name, argv] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"calibrate-extract",
+            {bin + "/myoflow", "extract", "--source", o.train_source, "--features", o.features, "--out", dir + "/train"}},
+           {"calibrate-fit",
+            {bin + "/myoflow", "model", "fit-lda", "--features", dir + "/train/" + o.features + ".npy", "--labels",
+             dir + "/train/labels.npy", "--feature-set", o.features, "--training-data", o.train_source, "--out",
+             dir + "/lda.myom"}}}) {
+    ChildProcess::Options po;
+    po.stdout_path = dir + "/" + name + ".out";
+    po.stderr_path = dir + "/" + name + ".log";
+    auto p = ChildProcess::spawn(argv, po);
+    const auto code = p.wait(600);
+    if (!code || *code != 0)
+      throw Error(Exit::software, "calibration step '{}' failed; its log:\n{}", name, read_file(po.stderr_path));
+    log::info("{}", read_file(po.stdout_path).substr(0, read_file(po.stdout_path).find('\n')));
+  }
   const std::vector<std::pair<std::string, std::vector<std::string>>> graph = {
-      {"sink", {bin + "/myoflow-sink", "name=sink", "stage_id=4", "in=features", "in.transport=" + t, "type=FeatureFrame",
-                "in.depth=64"}},
+      {"sink", {bin + "/myoflow-sink", "name=sink", "stage_id=5", "in=predictions", "in.transport=" + t,
+                "type=Prediction", "in.depth=64"}},
+      {"infer",
+       {bin + "/myoflow-infer", "name=infer", "stage_id=4", "in=features", "in.transport=" + t, "out=predictions",
+        "out.transport=" + t, "model_file=" + dir + "/lda.myom", "wait_for_subscribers_s=10"}},
       {"features",
        {bin + "/myoflow-features", "name=features", "stage_id=3", "in=filtered", "in.transport=" + t, "out=features",
-        "out.transport=" + t, "sets=" + o.sets, "wait_for_subscribers_s=10"}},
+        "out.transport=" + t, "sets=" + o.features, "wait_for_subscribers_s=10"}},
       {"filter",
        {bin + "/myoflow-filter", "name=filter", "stage_id=2", "in=raw", "in.transport=" + t, "out=filtered",
         "out.transport=" + t, "wait_for_subscribers_s=10"}},

@@ -18,9 +18,11 @@ int main(int argc, char** argv) {
 
   tool::DemoOptions demo;
   auto* demo_cmd = app.add_subcommand(
-      "demo", "run the demo graph (ingest -> filter -> features -> sink) on the bundled recording and print its summary");
+      "demo", "calibrate an LDA on the bundled recording's train block, run ingest -> filter -> features -> infer -> sink "
+              "on its test block, print accuracy and latency");
+  demo_cmd->add_option("--train-source", demo.train_source, "labelled data the LDA is fitted on")->capture_default_str();
   demo_cmd->add_option("--source", demo.source, "source URI of the ingest stage")->capture_default_str();
-  demo_cmd->add_option("--sets", demo.sets, "feature sets")->capture_default_str();
+  demo_cmd->add_option("--features", demo.features, "feature set")->capture_default_str();
   demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
       ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
