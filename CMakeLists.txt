@@ -28,6 +28,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)  # double precision: fea
 find_program(IOX_ROUDI iox-roudi REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 and the bundled recording
+find_package(yaml-cpp REQUIRED)  # graph files
 
 # Warnings are errors in our own code only; the generated C gets the same set minus the
 # pedantic checks its macros trip.
@@ -41,6 +42,7 @@ endfunction()
 add_subdirectory(schemas)
 add_subdirectory(runtime)
 add_subdirectory(stages)
+add_subdirectory(pipeline)
 add_subdirectory(tools/myoflow)
 if(MYOFLOW_BUILD_BENCH)
   add_subdirectory(bench)

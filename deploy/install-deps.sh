@@ -9,7 +9,7 @@ packages=(
   cyclonedds-dev                  # Cyclone DDS 0.10 (C API, with iceoryx shared memory)
   iceoryx libiceoryx-binding-c-dev  # RouDi and the iceoryx 2.0 C binding
   libeigen3-dev libfftw3-dev      # numerics
-  libfmt-dev libcli11-dev doctest-dev
+  libfmt-dev libcli11-dev doctest-dev libyaml-cpp-dev
   libbenchmark-dev                # compute micro-benchmarks (bench/)
   zlib1g-dev                      # the bundled recording's compression (stages/ingest)
   iproute2 util-linux             # ip and unshare: the integration tests' private namespaces

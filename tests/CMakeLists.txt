@@ -6,7 +6,9 @@ include(doctest)
 file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
 add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS})
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
-                      myoflow::features myoflow::sink myoflow::model)
+                      myoflow::features myoflow::sink myoflow::model myoflow::pipeline)
+# The pipeline tests ask the stage executables to describe themselves.
+add_dependencies(myoflow_unit_tests myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink)
 # Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.
 target_compile_definitions(myoflow_unit_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow_unit_tests)
@@ -18,7 +20,7 @@ add_executable(myoflow-test-peer integration/peer.cpp)
 target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding_c::iceoryx_binding_c)
 myoflow_warnings(myoflow-test-peer)
 
-add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/signal_test.cpp
+add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/signal_test.cpp
                integration/transport_test.cpp)
 target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features)
 # The example plug-in, built out of tree against an installed copy by the plugin_built fixture.

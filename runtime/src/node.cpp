@@ -188,11 +188,16 @@ void Node::publish_stats(std::uint32_t state) {
 int run_stage(int argc, char** argv, std::string_view stage, std::string_view summary,
               const std::vector<ParamSpec>& specs, const std::function<void(Node&)>& body) {
   std::vector<std::string> words(argv + 1, argv + argc);
-  for (const auto& w : words)
+  for (const auto& w : words) {
     if (w == "--help" || w == "-h") {
       fmt::print("{}\n\n{}", summary, Params::help(stage, all_specs(stage, specs)));
       return 0;
     }
+    if (w == "--describe") {  // for `myoflow graph check` and the launcher
+      fmt::print("stage\t{}\t{}\n{}", stage, summary, Params::describe(all_specs(stage, specs)));
+      return 0;
+    }
+  }
   try {
     {
       Node node(stage, specs, words);

@@ -8,10 +8,13 @@
 namespace myoflow::runtime {
 
 std::vector<ParamSpec> port_params(std::string_view prefix, std::string_view default_topic,
-                                   std::string_view description) {
+                                   std::string_view description, std::string_view direction, std::string_view type) {
   const std::string p(prefix);
+  ParamSpec topic(p, std::string(default_topic), std::string(description));
+  topic.port_direction = direction;
+  topic.port_type = type;
   return {
-      {p, std::string(default_topic), std::string(description)},
+      topic,
       {p + ".transport", "iox", "transport of " + p + ": iox (iceoryx shared memory) or dds (Cyclone DDS)"},
       {p + ".depth", "16", "queue depth of " + p + " (iox subscriber queue, DDS KEEP_LAST history), 1..256"},
       {p + ".overflow", "drop-oldest",
@@ -48,6 +51,15 @@ std::string Params::help(std::string_view stage, const std::vector<ParamSpec>& s
   for (const auto& s : specs)
     out += fmt::format("  {:<22} {}{}\n", s.key + "=" + (s.required ? "<required>" : s.default_value),
                        "", s.description);
+  return out;
+}
+
+std::string Params::describe(const std::vector<ParamSpec>& specs) {
+  std::string out;
+  auto field = [](const std::string& v) { return v.empty() ? std::string("-") : v; };
+  for (const auto& s : specs)
+    out += fmt::format("param\t{}\t{}\t{}\t{}\t{}\t{}\n", s.key, field(s.default_value), s.required ? 1 : 0,
+                       field(s.port_direction), field(s.port_type), s.description);
   return out;
 }
 

@@ -24,8 +24,8 @@ using namespace myoflow::runtime;
 namespace {
 
 std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "filtered", "input topic of SampleBlocks");
-  auto out = port_params("out", "features", "output topic of FeatureFrames");
+  auto s = port_params("in", "filtered", "input topic of SampleBlocks", "in", "SampleBlock");
+  auto out = port_params("out", "features", "output topic of FeatureFrames", "out", "FeatureFrame");
   s.insert(s.end(), out.begin(), out.end());
   s.insert(s.end(), {
                         {"sets", "spectrogram", "feature sets, comma-separated (`myoflow features list`)"},

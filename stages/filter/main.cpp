@@ -21,8 +21,8 @@ using namespace myoflow::runtime;
 namespace {
 
 std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "raw", "input topic of raw SampleBlocks");
-  auto out = port_params("out", "filtered", "output topic of filtered SampleBlocks");
+  auto s = port_params("in", "raw", "input topic of raw SampleBlocks", "in", "SampleBlock");
+  auto out = port_params("out", "filtered", "output topic of filtered SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
   s.insert(s.end(), {
                         {"low_hz", "20", "band-pass lower edge"},

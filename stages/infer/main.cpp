@@ -34,9 +34,9 @@ using namespace myoflow::runtime;
 namespace {
 
 std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "features", "input topic of FeatureFrames");
-  auto out = port_params("out", "predictions", "output topic of Predictions");
-  auto model = port_params("model", "model", "topic of ModelUpdates (hot swap)");
+  auto s = port_params("in", "features", "input topic of FeatureFrames", "in", "FeatureFrame");
+  auto out = port_params("out", "predictions", "output topic of Predictions", "out", "Prediction");
+  auto model = port_params("model", "model", "topic of ModelUpdates (hot swap)", "in", "ModelUpdate");
   s.insert(s.end(), out.begin(), out.end());
   s.insert(s.end(), model.begin(), model.end());
   s.insert(s.end(), {

@@ -46,7 +46,7 @@ std::vector<ParamSpec> specs() {
       {"stream_id", "1", "id of this stream in every header"},
       {"wait_for_subscribers_s", "10", "wait this long for a subscriber before the first block"},
   };
-  auto out = port_params("out", "raw", "output topic of SampleBlocks");
+  auto out = port_params("out", "raw", "output topic of SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
   return s;
 }

@@ -28,7 +28,7 @@ using namespace myoflow::runtime;
 namespace {
 
 std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "relayed", "input topic");
+  auto s = port_params("in", "relayed", "input topic", "in", "$type");
   s.push_back({"type", "SampleBlock", "type of the input: SampleBlock, FeatureFrame, Prediction, LabelSpan"});
   s.push_back({"count", "0", "stop after this many messages; 0 = at end of stream or when stopped"});
   s.push_back({"report_s", "1", "seconds between rate lines on stderr; 0 = none"});

@@ -2,7 +2,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <stdlib.h>
+
 #include "commands.hpp"
+#include "myoflow/pipeline/check.hpp"
+#include "myoflow/pipeline/launcher.hpp"
+#include "myoflow/runtime/process.hpp"
 #include "myoflow/features/pipeline.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -115,6 +120,24 @@ int main(int argc, char** argv) {
   predict->add_option("--out", pr.out, "probabilities .npy (windows, classes)")->required();
   predict->add_option("--labels", pr.labels, "labels.npy: also print the accuracy");
 
+  auto* graph = app.add_subcommand("graph", "graph files: check them, draw them");
+  graph->require_subcommand(1);
+  std::string graph_file;
+  std::vector<std::string> graph_overrides;
+  auto* graph_check = graph->add_subcommand("check", "validate a graph file: stages, parameters, edges, types, transports");
+  graph_check->add_option("file", graph_file, "graph file (YAML)")->required();
+  graph_check->add_option("overrides", graph_overrides, "node.key=value overrides");
+  auto* graph_dot = graph->add_subcommand("dot", "the graph in Graphviz dot on stdout");
+  graph_dot->add_option("file", graph_file, "graph file (YAML)")->required();
+  graph_dot->add_option("overrides", graph_overrides, "node.key=value overrides");
+  pipeline::LaunchOptions lo;
+  auto* launch = app.add_subcommand("launch", "check a graph, start RouDi and every node, supervise, stop cleanly");
+  launch->add_option("file", graph_file, "graph file (YAML)")->required();
+  launch->add_option("overrides", graph_overrides, "node.key=value overrides, e.g. ingest.pace=realtime");
+  launch->add_option("--work-dir", lo.work_dir, "folder for the nodes' logs (default: a new one under /tmp)");
+  launch->add_option("--timeout", lo.timeout_s, "stop the graph after this many seconds (0: no limit)")->capture_default_str();
+  launch->add_flag("--quiet", lo.quiet, "no per-node status lines");
+
   auto* version = app.add_subcommand("version", "print the version and schema version");
 
   CLI11_PARSE(app, argc, argv);
@@ -136,6 +159,34 @@ int main(int argc, char** argv) {
     if (fit_lda->parsed()) return tool::run_fit_lda(fl);
     if (predict->parsed()) return tool::run_predict(pr);
     if (model_publish->parsed()) return tool::run_model_publish(mp);
+    if (graph_check->parsed() || graph_dot->parsed() || launch->parsed()) {
+      auto g = pipeline::load_graph(graph_file);
+      pipeline::apply_overrides(g, graph_overrides);
+      const std::string bin = runtime::executable_dir();
+      if (launch->parsed()) {
+        if (lo.work_dir.empty()) {
+          std::string tmpl = "/tmp/myoflow-launch-XXXXXX";
+          if (mkdtemp(tmpl.data()) == nullptr) throw Error(Exit::unavailable, "cannot create a folder under /tmp");
+          lo.work_dir = tmpl;
+        }
+        lo.bin_dir = bin;
+        const int code = pipeline::launch(g, lo);
+        for (const auto& n : g.nodes) {
+          const std::string out = runtime::read_file(lo.work_dir + "/" + n.id + ".out");
+          if (!out.empty()) fmt::print("\n{}", out);
+        }
+        fmt::print("logs: {}\n", lo.work_dir);
+        return code;
+      }
+      const auto r = pipeline::check_graph(g, bin);
+      for (const auto& d : r.errors) fmt::print(stderr, "{}\n", d.text());
+      if (!r.ok()) return static_cast<int>(Exit::usage);
+      if (graph_dot->parsed())
+        fmt::print("{}", pipeline::to_dot(g, r));
+      else
+        fmt::print("{}: {} nodes, {} edges: ok\n", graph_file, g.nodes.size(), r.edges.size());
+      return 0;
+    }
     if (feat_check->parsed()) return tool::run_features_check(fc);
     if (version->parsed()) {
       fmt::print("myoflow {} (schema version {})\n", MYOFLOW_VERSION, msg::schema_version);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <map>
+#include <utility>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -14,16 +15,22 @@
 namespace myoflow::runtime {
 
 struct ParamSpec {
+  ParamSpec(std::string k, std::string def, std::string desc, bool req = false)
+      : key(std::move(k)), default_value(std::move(def)), description(std::move(desc)), required(req) {}
   std::string key;
   std::string default_value;  // "" with required = true: must be given
   std::string description;
   bool required = false;
+  // For the topic parameter of a port (port_params): what a graph checker needs to know.
+  std::string port_direction;  // "in" or "out"; "" for a plain parameter
+  std::string port_type;       // topic type, e.g. "SampleBlock"; "$<param>" = named by that parameter
 };
 
 /// The four parameters of a port named `prefix`: the topic, and prefix.transport, prefix.depth,
-/// prefix.overflow (see PortConfig).
+/// prefix.overflow (see PortConfig). direction "in"/"out" and type describe the port to tools.
 std::vector<ParamSpec> port_params(std::string_view prefix, std::string_view default_topic,
-                                   std::string_view description);
+                                   std::string_view description, std::string_view direction = "",
+                                   std::string_view type = "");
 
 class Params {
  public:
@@ -33,6 +40,9 @@ class Params {
 
   /// Help text: one line per parameter with its default and description.
   static std::string help(std::string_view stage, const std::vector<ParamSpec>& specs);
+  /// Machine-readable form (`<stage> --describe`), one line per parameter, tab-separated:
+  ///   param <key> <default> <required 0|1> <port direction or -> <port type or -> <description>
+  static std::string describe(const std::vector<ParamSpec>& specs);
 
   const std::string& str(std::string_view key) const;
   std::int64_t integer(std::string_view key) const;      // throws Error(usage) if not an integer

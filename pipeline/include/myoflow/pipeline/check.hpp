@@ -1,0 +1,64 @@
+#pragma once
+// `myoflow graph check`: everything that can be known wrong about a graph before a process
+// starts, each with the file, line and key it concerns.
+//   - a stage that does not exist (no myoflow-<stage> beside the tool), a parameter it does not take;
+//   - an input whose topic no node produces, a topic produced twice, a producer and a consumer of
+//     different types, transports or overflow policies (iceoryx does not connect a blocking
+//     subscriber to a dropping publisher; DDS cannot block);
+//   - depths outside 1..256, a cycle among data edges (model updates may flow back);
+//   - two nodes with the same id.
+// Stages describe themselves (`myoflow-<stage> --describe`), so a new stage or parameter needs
+// no change here.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "myoflow/pipeline/graph.hpp"
+
+namespace myoflow::pipeline {
+
+struct StageParam {
+  std::string key, default_value, description;
+  bool required = false;
+  std::string port_direction;  // "in", "out" or ""
+  std::string port_type;       // e.g. "SampleBlock"; "$type" = named by the parameter `type`
+};
+struct StageInfo {
+  std::string name;  // "myoflow-filter"
+  std::string summary;
+  std::vector<StageParam> params;
+  const StageParam* param(const std::string& key) const noexcept;
+};
+
+/// The description a stage executable prints with --describe; throws Error if it cannot run.
+StageInfo describe_stage(const std::string& executable);
+/// Stage name -> executable path, for every myoflow-<stage> in bin_dir.
+std::map<std::string, std::string> find_stages(const std::string& bin_dir);
+
+struct Diagnostic {
+  Place place;
+  std::string message;
+  std::string text() const;  // "file:line:col: message"
+};
+
+/// An edge of the checked graph: producer node/port -> consumer node/port on a topic.
+struct Edge {
+  std::string topic, type, transport;
+  std::string from_node, from_port, to_node, to_port;
+};
+
+struct CheckResult {
+  std::vector<Diagnostic> errors;
+  std::vector<Edge> edges;
+  std::map<std::string, StageInfo> stages;  // by node id
+  bool ok() const noexcept { return errors.empty(); }
+};
+
+/// Checks g against the stage executables in bin_dir.
+CheckResult check_graph(const Graph& g, const std::string& bin_dir);
+
+/// The graph in Graphviz dot: a box per node, an arrow per edge labelled topic : type (transport).
+std::string to_dot(const Graph& g, const CheckResult& checked);
+
+}  // namespace myoflow::pipeline

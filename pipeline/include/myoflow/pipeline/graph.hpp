@@ -1,0 +1,64 @@
+#pragma once
+// A pipeline graph, as a YAML file names it (docs/graphs.md):
+//
+//   graph: demo
+//   settings: { roudi: auto, dds_domain: 0 }
+//   nodes:
+//     - id: ingest
+//       stage: ingest                      # the process myoflow-ingest
+//       params: { source: "bundled:?split=test", out: raw, pace: x10 }
+//     - id: filter
+//       stage: filter
+//       params: { in: raw, out: filtered }
+//       respawn: on-failure                # never (default) | on-failure
+//       required: true                     # default true
+//
+// Edges are not written: a node's input port consumes the topic its parameter names, which some
+// other node's output port produces. Every value keeps the line and column it came from, so each
+// message names its place. Loading checks only the file's shape; check.hpp checks the graph.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace myoflow::pipeline {
+
+struct Place {
+  std::string file;
+  int line = 0;    // 1-based
+  int column = 0;  // 1-based
+};
+
+struct Param {
+  std::string key, value;
+  Place place;
+};
+
+struct Node {
+  std::string id;
+  std::string stage;
+  std::vector<Param> params;
+  std::string respawn = "never";
+  bool required = true;
+  Place place;  // of the node's entry
+  const Param* param(const std::string& key) const noexcept;
+};
+
+struct Graph {
+  std::string name;
+  std::string file;
+  std::string roudi = "auto";  // auto: start one unless running; external: must be running
+  std::uint32_t dds_domain = 0;
+  std::vector<Node> nodes;
+};
+
+/// Reads a graph file. Throws Error(Exit::usage) naming file:line:column for a YAML syntax
+/// error, an unknown key, a missing id or stage, or a value of the wrong kind.
+Graph load_graph(const std::string& path);
+
+/// Applies `node.key=value` overrides (from the command line) on top of the file's parameters.
+/// Throws Error(usage) for a word not of that form or an unknown node.
+void apply_overrides(Graph& g, const std::vector<std::string>& overrides);
+
+}  // namespace myoflow::pipeline

@@ -1,0 +1,132 @@
+#include "myoflow/pipeline/graph.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::pipeline {
+namespace {
+
+Place place_of(const std::string& file, const YAML::Node& n) {
+  const YAML::Mark m = n.Mark();
+  return {file, m.line + 1, m.column + 1};
+}
+
+[[noreturn]] void fail(const Place& p, const std::string& what) {
+  throw Error(Exit::usage, "{}:{}:{}: {}", p.file, p.line, p.column, what);
+}
+
+std::string scalar(const std::string& file, const YAML::Node& n, const std::string& what) {
+  if (!n.IsScalar()) fail(place_of(file, n), what + " must be a single value");
+  return n.as<std::string>();
+}
+
+void only_keys(const std::string& file, const YAML::Node& map, const std::set<std::string>& allowed, const char* where) {
+  for (const auto& kv : map) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.contains(k)) {
+      std::string known;
+      for (const auto& a : allowed) known += (known.empty() ? "" : ", ") + a;
+      fail(place_of(file, kv.first), fmt::format("unknown key '{}' in {}; known keys: {}", k, where, known));
+    }
+  }
+}
+
+}  // namespace
+
+const Param* Node::param(const std::string& key) const noexcept {
+  for (const auto& p : params)
+    if (p.key == key) return &p;
+  return nullptr;
+}
+
+Graph load_graph(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw Error(Exit::usage, "{}: cannot read the graph file", path);
+  } catch (const YAML::ParserException& e) {
+    throw Error(Exit::usage, "{}:{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg);
+  }
+  if (!root.IsMap()) throw Error(Exit::usage, "{}: a graph file is a mapping with graph, settings and nodes", path);
+  only_keys(path, root, {"graph", "settings", "nodes"}, "the graph");
+  Graph g;
+  g.file = path;
+  g.name = root["graph"] ? scalar(path, root["graph"], "graph") : path;
+  if (const auto s = root["settings"]) {
+    if (!s.IsMap()) fail(place_of(path, s), "settings must be a mapping");
+    only_keys(path, s, {"roudi", "dds_domain"}, "settings");
+    if (s["roudi"]) {
+      g.roudi = scalar(path, s["roudi"], "settings.roudi");
+      if (g.roudi != "auto" && g.roudi != "external")
+        fail(place_of(path, s["roudi"]), "settings.roudi is '" + g.roudi + "'; it is auto or external");
+    }
+    if (s["dds_domain"]) {
+      try {
+        g.dds_domain = s["dds_domain"].as<std::uint32_t>();
+      } catch (const YAML::Exception&) {
+        fail(place_of(path, s["dds_domain"]), "settings.dds_domain must be a number 0..230");
+      }
+    }
+  }
+  const auto nodes = root["nodes"];
+  if (!nodes || !nodes.IsSequence() || nodes.size() == 0)
+    throw Error(Exit::usage, "{}: a graph needs a list of nodes", path);
+  for (const auto& n : nodes) {
+    const Place at = place_of(path, n);
+    if (!n.IsMap()) fail(at, "a node is a mapping with id, stage and params");
+    only_keys(path, n, {"id", "stage", "params", "respawn", "required"}, "a node");
+    Node node;
+    node.place = at;
+    if (!n["id"]) fail(at, "a node needs an id");
+    if (!n["stage"]) fail(at, "a node needs a stage");
+    node.id = scalar(path, n["id"], "id");
+    node.stage = scalar(path, n["stage"], "stage");
+    if (n["respawn"]) {
+      node.respawn = scalar(path, n["respawn"], "respawn");
+      if (node.respawn != "never" && node.respawn != "on-failure")
+        fail(place_of(path, n["respawn"]), "respawn is '" + node.respawn + "'; it is never or on-failure");
+    }
+    if (n["required"]) {
+      try {
+        node.required = n["required"].as<bool>();
+      } catch (const YAML::Exception&) {
+        fail(place_of(path, n["required"]), "required is true or false");
+      }
+    }
+    if (const auto params = n["params"]) {
+      if (!params.IsMap()) fail(place_of(path, params), "params must be a mapping of key: value");
+      for (const auto& kv : params)
+        node.params.push_back({kv.first.as<std::string>(), scalar(path, kv.second, "parameter " + kv.first.as<std::string>()),
+                               place_of(path, kv.first)});
+    }
+    g.nodes.push_back(std::move(node));
+  }
+  return g;
+}
+
+void apply_overrides(Graph& g, const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) {
+    const auto dot = o.find('.'), eq = o.find('=');
+    if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0)
+      throw Error(Exit::usage, "override '{}' is not of the form node.key=value", o);
+    const std::string id = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1), value = o.substr(eq + 1);
+    Node* node = nullptr;
+    for (auto& n : g.nodes)
+      if (n.id == id) node = &n;
+    if (node == nullptr) throw Error(Exit::usage, "override '{}': the graph has no node '{}'", o, id);
+    bool set = false;
+    for (auto& p : node->params)
+      if (p.key == key) {
+        p.value = value;
+        p.place = {"command line", 0, 0};
+        set = true;
+      }
+    if (!set) node->params.push_back({key, value, {"command line", 0, 0}});
+  }
+}
+
+}  // namespace myoflow::pipeline
