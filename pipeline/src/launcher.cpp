@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <cctype>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <functional>
 #include <map>
 #include <thread>
@@ -44,6 +47,60 @@ std::vector<const Node*> start_order(const Graph& g, const CheckResult& c) {
   return order;
 }
 
+// What a launch started, on disk, so that the next launch of the same graph can find and stop
+// what a killed launcher left running (its nodes and RouDi outlive it when it is SIGKILLed).
+std::string state_path(const Graph& g) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "myoflow-launch";
+  std::filesystem::create_directories(dir);
+  std::string name = g.name;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return (dir / (name + ".state")).string();
+}
+
+// A live (not zombie) myoflow or RouDi process: a recycled pid of something else is left alone.
+bool is_ours(pid_t pid) {
+  try {
+    const std::string comm = runtime::read_file(fmt::format("/proc/{}/comm", pid));
+    const std::string stat = runtime::read_file(fmt::format("/proc/{}/stat", pid));
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos || close + 2 >= stat.size() || stat[close + 2] == 'Z') return false;
+    return comm.rfind("myoflow", 0) == 0 || comm.rfind("iox-roudi", 0) == 0;
+  } catch (...) {
+    return false;  // gone
+  }
+}
+
+void remove_stale(const std::string& path) {
+  if (!std::filesystem::exists(path)) return;
+  std::stringstream ss(runtime::read_file(path));
+  std::vector<std::pair<std::string, pid_t>> alive;
+  for (std::string what, id; ss >> what >> id;) {
+    pid_t pid = 0;
+    if (!(ss >> pid)) break;
+    if (pid > 1 && is_ours(pid)) alive.emplace_back(what + " " + id, pid);
+  }
+  for (const auto& [what, pid] : alive) ::kill(pid, SIGTERM);
+  for (const auto& [what, pid] : alive) {
+    for (int i = 0; i < 100 && is_ours(pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    if (is_ours(pid)) ::kill(pid, SIGKILL);
+    log::warn("removed {} (pid {}), left running by an earlier launch that did not stop cleanly", what, pid);
+  }
+  std::filesystem::remove(path);
+  if (!alive.empty()) std::this_thread::sleep_for(std::chrono::seconds(2));  // let RouDi notice its clients are gone
+}
+
+void write_state(const std::string& path, pid_t roudi, const std::vector<std::pair<std::string, pid_t>>& nodes) {
+  std::string text = roudi > 0 ? fmt::format("roudi - {}\n", roudi) : std::string();
+  for (const auto& [id, pid] : nodes) text += fmt::format("node {} {}\n", id, pid);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+  }
+  std::filesystem::rename(tmp, path);
+}
+
 struct Running {
   const Node* node;
   std::uint16_t stage_id;
@@ -63,6 +120,8 @@ int launch(const Graph& g, const LaunchOptions& o) {
     throw Error(Exit::usage, "graph {} does not check:{}", g.file, all);
   }
   std::filesystem::create_directories(o.work_dir);
+  const std::string state = state_path(g);
+  remove_stale(state);
   runtime::ensure_dds_config(runtime::DdsConfig::shm);  // inherited by every node: loopback only
   runtime::Roudi roudi;
   if (runtime::roudi_running()) {
@@ -79,6 +138,13 @@ int launch(const Graph& g, const LaunchOptions& o) {
   std::vector<Running> nodes;
   std::uint16_t next_id = 1;
   for (const Node* n : start_order(g, checked)) nodes.push_back({n, next_id++, {}, 0, {}, false});
+  const pid_t roudi_pid = roudi.pid();
+  auto save_state = [&] {
+    std::vector<std::pair<std::string, pid_t>> pids;
+    for (const auto& r : nodes)
+      if (r.process.pid() > 0) pids.emplace_back(r.node->id, r.process.pid());
+    write_state(state, roudi_pid, pids);
+  };
   auto start = [&](Running& r) {
     std::vector<std::string> argv = {o.bin_dir + "/myoflow-" + r.node->stage, "name=" + r.node->id,
                                      "stage_id=" + std::to_string(r.stage_id),
@@ -89,6 +155,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
     po.stdout_path = o.work_dir + "/" + r.node->id + ".out";
     po.ready_pipe = true;
     r.process = runtime::ChildProcess::spawn(argv, po);
+    save_state();
     if (!r.process.wait_ready(30)) {
       // The graph ends with the node's own exit code when it died (65: bad data, 78: config, ...).
       const auto code = r.process.wait(2);
@@ -157,6 +224,8 @@ int launch(const Graph& g, const LaunchOptions& o) {
   }
   for (const auto& r : nodes)
     if (r.exit_code && *r.exit_code != 0 && r.node->required && g_signal == 0) worst = std::max(worst, *r.exit_code);
+  roudi.stop();
+  std::filesystem::remove(state);  // everything it names has ended
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   return worst;

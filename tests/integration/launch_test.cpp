@@ -39,12 +39,16 @@ int myoflow_processes_left() {
   for (const auto& e : std::filesystem::directory_iterator("/proc")) {
     const std::string pid = e.path().filename().string();
     if (pid.find_first_not_of("0123456789") != std::string::npos || std::stoi(pid) == getpid()) continue;
-    std::string comm;
+    std::string comm, stat;
     try {
       comm = read_file(e.path().string() + "/comm");
+      stat = read_file(e.path().string() + "/stat");
     } catch (...) {
       continue;
     }
+    // Orphans of a killed launcher end as zombies of this test (pid 1 of its namespace): not running.
+    const auto close = stat.rfind(')');
+    if (close != std::string::npos && close + 2 < stat.size() && stat[close + 2] == 'Z') continue;
     if (comm.rfind("myoflow", 0) == 0 || comm.rfind("iox-roudi", 0) == 0) ++n;
   }
   return n;
@@ -90,6 +94,28 @@ TEST_CASE("SIGTERM to the launcher stops every node and RouDi and leaves no proc
   REQUIRE(code.has_value());
   CHECK(*code == 0);
   CHECK(read_file(l.log).find("stopping the graph: SIGTERM") != std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(myoflow_processes_left() == 0);
+}
+
+TEST_CASE("after a kill -9 of the launcher the next launch stops what it left running and says so") {
+  auto first = start_launch("killed", {graphs + "signal.yaml", "ingest.pace=realtime"});
+  for (int i = 0; i < 300 && read_file(first.log).find("ingest ready") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  REQUIRE(read_file(first.log).find("ingest ready") != std::string::npos);
+  first.process.signal(SIGKILL);
+  REQUIRE(first.process.wait(10).has_value());
+  CHECK(myoflow_processes_left() > 0);  // its nodes and RouDi are orphans now
+
+  auto second = start_launch("again", {graphs + "signal.yaml", "ingest.source=bundled:?split=test&cycles=0&gestures=0",
+                                       "ingest.pace=fast"});
+  const auto code = second.process.wait(120);
+  REQUIRE(code.has_value());
+  CHECK_MESSAGE(*code == 0, read_file(second.log));
+  const std::string log = read_file(second.log);
+  CHECK(log.find("removed node ingest") != std::string::npos);
+  CHECK(log.find("removed roudi") != std::string::npos);
+  CHECK(read_file(second.out).find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   CHECK(myoflow_processes_left() == 0);
 }

@@ -22,6 +22,8 @@ BatchNorm::BatchNorm(const BatchNormConfig& cfg) : cfg_(cfg) {
   sq_.resize(c);
   mean_.resize(c);
   inv_std_.resize(c);
+  gamma_grad_.assign(c, 0.0f);
+  beta_grad_.assign(c, 0.0f);
   reset();
   reserve(1);
 }
@@ -40,6 +42,7 @@ void BatchNorm::reset() noexcept {
 void BatchNorm::reserve(std::size_t max_rows) {
   out_.reserve(max_rows * cfg_.channels);
   x_hat_.reserve(max_rows * cfg_.channels);
+  dx_.reserve(max_rows * cfg_.channels);
 }
 
 void BatchNorm::prepare_eval() {
@@ -109,13 +112,47 @@ ConstTensorView BatchNorm::forward(ConstTensorView in, Mode mode) {
   return out_.view();
 }
 
+ConstTensorView BatchNorm::backward(ConstTensorView dy) {
+  const std::size_t rows = dy.dims.rows(), c = cfg_.channels;
+  assert(dy.dims.c == c && rows == x_hat_.dims().rows());
+  const float* xh = x_hat_.data();
+  for (std::size_t j = 0; j < c; ++j) sum_[j] = sq_[j] = 0.0;  // sum dY, sum dY * x_hat
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* d = dy.data + r * c;
+    const float* h = xh + r * c;
+    for (std::size_t j = 0; j < c; ++j) {
+      sum_[j] += static_cast<double>(d[j]);
+      sq_[j] += static_cast<double>(d[j]) * static_cast<double>(h[j]);
+    }
+  }
+  const double inv_rows = 1.0 / static_cast<double>(rows);
+  for (std::size_t j = 0; j < c; ++j) {
+    gamma_grad_[j] += static_cast<float>(sq_[j]);
+    beta_grad_[j] += static_cast<float>(sum_[j]);
+    sum_[j] *= inv_rows;  // now the means of dY and dY * x_hat
+    sq_[j] *= inv_rows;
+  }
+  dx_.resize(dy.dims);
+  float* dx = dx_.data();
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* d = dy.data + r * c;
+    const float* h = xh + r * c;
+    float* o = dx + r * c;
+    for (std::size_t j = 0; j < c; ++j) {
+      const double a = static_cast<double>(gamma_[j]) * static_cast<double>(inv_std_[j]);
+      o[j] = static_cast<float>(a * (static_cast<double>(d[j]) - sum_[j] - static_cast<double>(h[j]) * sq_[j]));
+    }
+  }
+  return dx_.view();
+}
+
 void BatchNorm::collect(const std::string& prefix, std::vector<TensorRef>& out) {
   const Shape s{cfg_.channels};
-  out.push_back({prefix + "weight", s, TensorKind::parameter, gamma_.data(), nullptr});
-  out.push_back({prefix + "bias", s, TensorKind::parameter, beta_.data(), nullptr});
-  out.push_back({prefix + "running_mean", s, TensorKind::buffer, running_mean_.data(), nullptr});
-  out.push_back({prefix + "running_var", s, TensorKind::buffer, running_var_.data(), nullptr});
-  out.push_back({prefix + "num_batches_tracked", {}, TensorKind::buffer, nullptr, &num_batches_tracked_});
+  out.push_back({prefix + "weight", s, TensorKind::parameter, gamma_.data(), nullptr, gamma_grad_.data()});
+  out.push_back({prefix + "bias", s, TensorKind::parameter, beta_.data(), nullptr, beta_grad_.data()});
+  out.push_back({prefix + "running_mean", s, TensorKind::buffer, running_mean_.data(), nullptr, nullptr});
+  out.push_back({prefix + "running_var", s, TensorKind::buffer, running_var_.data(), nullptr, nullptr});
+  out.push_back({prefix + "num_batches_tracked", {}, TensorKind::buffer, nullptr, &num_batches_tracked_, nullptr});
 }
 
 }  // namespace myoflow::model

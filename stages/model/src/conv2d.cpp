@@ -1,5 +1,6 @@
 #include "myoflow/model/conv2d.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -25,6 +26,11 @@ Conv2d::Conv2d(const Conv2dConfig& cfg, std::size_t in_h, std::size_t in_w) : cf
   weight_.assign(cfg.out_channels * fan_in_, 0.0f);
   bias_.assign(cfg.bias ? cfg.out_channels : 0, 0.0f);
   packed_.assign(fan_in_ * cfg.out_channels, 0.0f);
+  weight_grad_.assign(cfg.weight_norm ? 0 : weight_.size(), 0.0f);
+  bias_grad_.assign(bias_.size(), 0.0f);
+  gwc_.assign(weight_.size(), 0.0);
+  gw_.assign(weight_.size(), 0.0);
+  wcol_.assign(weight_.size(), 0.0f);
   reserve(1);
 }
 
@@ -32,6 +38,8 @@ void Conv2d::reserve(std::size_t max_batch) {
   const std::size_t rows = max_batch * out_h_ * out_w_;
   if (!whole_input_) col_.reserve(rows * fan_in_);
   out_.reserve(rows * cfg_.out_channels);
+  if (!whole_input_) dcol_.reserve(rows * fan_in_);
+  dx_.reserve(max_batch * in_h_ * in_w_ * cfg_.in_channels);
 }
 
 void Conv2d::prepare() {
@@ -75,6 +83,82 @@ ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
   return out_.view();
 }
 
+ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
+  const std::size_t n = in.dims.n;
+  assert(in.dims == input_dims(n) && dy.dims == output_dims(n));
+  const std::size_t out = cfg_.out_channels, cin = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
+  const std::size_t rows = n * out_h_ * out_w_;
+  const float* col = whole_input_ ? in.data : col_.data();
+
+  // dW in im2col order, then permuted to PyTorch's (out, in, kh, kw).
+  std::fill(gwc_.begin(), gwc_.end(), 0.0);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* a = col + r * fan_in_;
+    const float* d = dy.data + r * out;
+    for (std::size_t o = 0; o < out; ++o) {
+      const double dr = static_cast<double>(d[o]);
+      if (dr == 0.0) continue;
+      double* g = gwc_.data() + o * fan_in_;
+      for (std::size_t j = 0; j < fan_in_; ++j) g[j] += dr * static_cast<double>(a[j]);
+    }
+  }
+  for (std::size_t o = 0; o < out; ++o)
+    for (std::size_t c = 0; c < cin; ++c)
+      for (std::size_t u = 0; u < kh; ++u)
+        for (std::size_t t = 0; t < kw; ++t) {
+          const std::size_t pt = ((o * cin + c) * kh + u) * kw + t, ic = o * fan_in_ + (u * kw + t) * cin + c;
+          gw_[pt] = gwc_[ic];
+          wcol_[ic] = weight_[pt];
+        }
+  if (cfg_.weight_norm) {
+    wn_.backward(gw_.data());
+  } else {
+    for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
+  }
+  if (cfg_.bias)
+    for (std::size_t o = 0; o < out; ++o) {
+      double s = 0.0;
+      for (std::size_t r = 0; r < rows; ++r) s += static_cast<double>(dy.data[r * out + o]);
+      bias_grad_[o] += static_cast<float>(s);
+    }
+
+  // dcol = dY W (im2col order); with a whole-input kernel it already is dX.
+  dx_.resize(in.dims);
+  float* dcol = dx_.data();
+  if (!whole_input_) {
+    dcol_.resize({rows, 1, 1, fan_in_});
+    dcol = dcol_.data();
+  }
+  for (std::size_t r = 0; r < rows; ++r) {
+    float* dc = dcol + r * fan_in_;
+    const float* d = dy.data + r * out;
+    std::fill(dc, dc + fan_in_, 0.0f);
+    for (std::size_t o = 0; o < out; ++o) {
+      const float dr = d[o];
+      const float* w = wcol_.data() + o * fan_in_;
+      for (std::size_t j = 0; j < fan_in_; ++j) dc[j] += dr * w[j];
+    }
+  }
+  if (whole_input_) return dx_.view();
+
+  // col2im: every im2col row adds its kernel rows back to the input positions they came from.
+  std::fill(dx_.data(), dx_.data() + dx_.dims().numel(), 0.0f);
+  const std::size_t run = kw * cin;
+  for (std::size_t i = 0; i < n; ++i) {
+    float* dxi = dx_.data() + i * in_h_ * in_w_ * cin;
+    for (std::size_t y = 0; y < out_h_; ++y)
+      for (std::size_t x = 0; x < out_w_; ++x) {
+        const float* row = dcol + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
+        for (std::size_t u = 0; u < kh; ++u) {
+          float* dst = dxi + ((y + u) * in_w_ + x) * cin;
+          const float* src = row + u * run;
+          for (std::size_t j = 0; j < run; ++j) dst[j] += src[j];
+        }
+      }
+  }
+  return dx_.view();
+}
+
 void Conv2d::initialise(std::mt19937_64& rng) {
   const float bound = 1.0f / std::sqrt(static_cast<float>(fan_in_));
   std::uniform_real_distribution<float> u(-bound, bound);
@@ -95,12 +179,14 @@ void Conv2d::initialise(std::mt19937_64& rng) {
 
 void Conv2d::collect(const std::string& prefix, std::vector<TensorRef>& out) {
   const Shape wshape{cfg_.out_channels, cfg_.in_channels, cfg_.kernel_h, cfg_.kernel_w};
-  if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_channels}, TensorKind::parameter, bias_.data(), nullptr});
+  if (cfg_.bias)
+    out.push_back({prefix + "bias", {cfg_.out_channels}, TensorKind::parameter, bias_.data(), nullptr, bias_grad_.data()});
   if (cfg_.weight_norm) {
-    out.push_back({prefix + "weight_g", {cfg_.out_channels, 1, 1, 1}, TensorKind::parameter, wn_.g(), nullptr});
-    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr});
+    out.push_back(
+        {prefix + "weight_g", {cfg_.out_channels, 1, 1, 1}, TensorKind::parameter, wn_.g(), nullptr, wn_.g_grad()});
+    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr, wn_.v_grad()});
   } else {
-    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr});
+    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr, weight_grad_.data()});
   }
 }
 

@@ -43,7 +43,7 @@ SpectrogramConvNet::SpectrogramConvNet(const ConvNetConfig& cfg)
   for (std::size_t b = 0; b < cfg.kernels.size(); ++b) {
     Conv2d conv = make_conv(cfg, b, c, h, w);
     blocks_.push_back({std::move(conv), BatchNorm({c, cfg.bn_eps, cfg.bn_momentum}), LeakyRelu(cfg.leaky_slope),
-                       Dropout({cfg.dropout, true, layer_seed(cfg.seed, b)})});
+                       Dropout({cfg.dropout, true, layer_seed(cfg.seed, b)}), {}});
   }
   initialise(cfg.seed);
   reserve(1);
@@ -95,7 +95,8 @@ void SpectrogramConvNet::reserve_layers(std::size_t max_batch) {
     b.act.reserve(numel);
     b.drop.reserve(numel);
   }
-  pool_.reserve(max_batch * feature_size());
+  pool_.reserve(max_batch * feature_size(), blocks_.back().conv.output_dims(max_batch).numel());
+  dfeat_.reserve(max_batch * feature_size());
   head_.reserve(max_batch);
   domain_.reserve(max_batch);
 }
@@ -113,6 +114,7 @@ void SpectrogramConvNet::run(const float* input, std::size_t batch, Mode mode, O
   }
   ConstTensorView a = x_.view();
   for (auto& b : blocks_) {
+    b.input = a;
     a = b.conv.forward(a, mode);
     a = b.bn.forward(a, mode);
     a = b.act.forward(a, mode);
@@ -121,6 +123,31 @@ void SpectrogramConvNet::run(const float* input, std::size_t batch, Mode mode, O
   out.features = pool_.forward(a, mode);
   out.gesture_logits = head_.forward(out.features, mode);
   out.domain_logits = domain_.forward(reversal_.forward(out.features, mode), mode);
+}
+
+void SpectrogramConvNet::backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
+                                  float* d_input) {
+  const ConstTensorView dh = head_.backward(features, d_gesture);
+  const ConstTensorView dd = domain_.backward(features, d_domain);
+  dfeat_.resize(features.dims);
+  reversal_.backward(dd, dfeat_.view());
+  for (std::size_t i = 0; i < dfeat_.dims().numel(); ++i) dfeat_.data()[i] += dh.data[i];
+  ConstTensorView d = pool_.backward(dfeat_.view());
+  for (std::size_t k = blocks_.size(); k-- > 0;) {
+    Block& b = blocks_[k];
+    d = b.drop.backward(d);
+    d = b.act.backward(d);
+    d = b.bn.backward(d);
+    d = b.conv.backward(b.input, d);
+  }
+  // NHWC (B, H, W, C) -> NCHW (B, C, H, W).
+  const std::size_t c = cfg_.in_channels, hw = cfg_.in_height * cfg_.in_width;
+  for (std::size_t i = 0; i < d.dims.n; ++i) {
+    const float* src = d.data + i * c * hw;
+    float* dst = d_input + i * c * hw;
+    for (std::size_t ch = 0; ch < c; ++ch)
+      for (std::size_t p = 0; p < hw; ++p) dst[ch * hw + p] = src[p * c + ch];
+  }
 }
 
 void SpectrogramConvNet::layers_changed() noexcept {

@@ -38,4 +38,21 @@ ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
   return out_.view();
 }
 
+ConstTensorView Dropout::backward(ConstTensorView dy) {
+  if (mask_.empty()) return dy;
+  dx_.resize(dy.dims);
+  float* dx = dx_.data();
+  const std::size_t c = dy.dims.c, spatial = dy.dims.h * dy.dims.w;
+  if (!cfg_.channel_wise) {
+    for (std::size_t i = 0; i < mask_.size(); ++i) dx[i] = dy.data[i] * mask_[i];
+  } else {
+    for (std::size_t i = 0; i < dy.dims.n; ++i)
+      for (std::size_t s = 0; s < spatial; ++s) {
+        const std::size_t base = (i * spatial + s) * c;
+        for (std::size_t j = 0; j < c; ++j) dx[base + j] = dy.data[base + j] * mask_[i * c + j];
+      }
+  }
+  return dx_.view();
+}
+
 }  // namespace myoflow::model

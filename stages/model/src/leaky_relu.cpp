@@ -19,4 +19,15 @@ ConstTensorView LeakyRelu::forward(ConstTensorView in, Mode) {
   return out_.view();
 }
 
+ConstTensorView LeakyRelu::backward(ConstTensorView dy) {
+  dx_.resize(dy.dims);
+  const std::size_t n = dy.dims.numel();
+  const float* y = out_.data();
+  const float* d = dy.data;
+  float* dx = dx_.data();
+  const float s = slope_;
+  for (std::size_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? d[i] : s * d[i];
+  return dx_.view();
+}
+
 }  // namespace myoflow::model

@@ -1,5 +1,6 @@
 #include "myoflow/model/linear.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -15,10 +16,16 @@ Linear::Linear(const LinearConfig& cfg) : cfg_(cfg) {
   weight_.assign(cfg.out_features * cfg.in_features, 0.0f);
   bias_.assign(cfg.bias ? cfg.out_features : 0, 0.0f);
   packed_.assign(cfg.in_features * cfg.out_features, 0.0f);
+  weight_grad_.assign(cfg.weight_norm ? 0 : weight_.size(), 0.0f);
+  bias_grad_.assign(bias_.size(), 0.0f);
+  gw_.assign(weight_.size(), 0.0);
   reserve(1);
 }
 
-void Linear::reserve(std::size_t max_rows) { out_.reserve(max_rows * cfg_.out_features); }
+void Linear::reserve(std::size_t max_rows) {
+  out_.reserve(max_rows * cfg_.out_features);
+  dx_.reserve(max_rows * cfg_.in_features);
+}
 
 void Linear::prepare() {
   if (cfg_.weight_norm) wn_.compute(weight_.data());
@@ -35,6 +42,45 @@ ConstTensorView Linear::forward(ConstTensorView in, Mode mode) {
   detail::gemm()(in.dims.rows(), cfg_.out_features, cfg_.in_features, in.data, cfg_.in_features, packed_.data(),
                  cfg_.out_features, cfg_.bias ? bias_.data() : nullptr, out_.data(), cfg_.out_features);
   return out_.view();
+}
+
+ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
+  assert(in.dims.c == cfg_.in_features && dy.dims.c == cfg_.out_features && in.dims.rows() == dy.dims.rows());
+  const std::size_t rows = in.dims.rows(), nin = cfg_.in_features, nout = cfg_.out_features;
+  std::fill(gw_.begin(), gw_.end(), 0.0);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* x = in.data + r * nin;
+    const float* d = dy.data + r * nout;
+    for (std::size_t o = 0; o < nout; ++o) {
+      const double dr = static_cast<double>(d[o]);
+      if (dr == 0.0) continue;
+      double* g = gw_.data() + o * nin;
+      for (std::size_t i = 0; i < nin; ++i) g[i] += dr * static_cast<double>(x[i]);
+    }
+  }
+  if (cfg_.weight_norm) {
+    wn_.backward(gw_.data());
+  } else {
+    for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
+  }
+  if (cfg_.bias)
+    for (std::size_t o = 0; o < nout; ++o) {
+      double s = 0.0;
+      for (std::size_t r = 0; r < rows; ++r) s += static_cast<double>(dy.data[r * nout + o]);
+      bias_grad_[o] += static_cast<float>(s);
+    }
+  dx_.resize(in.dims);
+  for (std::size_t r = 0; r < rows; ++r) {
+    float* dx = dx_.data() + r * nin;
+    const float* d = dy.data + r * nout;
+    std::fill(dx, dx + nin, 0.0f);
+    for (std::size_t o = 0; o < nout; ++o) {
+      const float dr = d[o];
+      const float* w = weight_.data() + o * nin;
+      for (std::size_t i = 0; i < nin; ++i) dx[i] += dr * w[i];
+    }
+  }
+  return dx_.view();
 }
 
 void Linear::initialise(std::mt19937_64& rng) {
@@ -58,13 +104,15 @@ void Linear::initialise(std::mt19937_64& rng) {
 void Linear::collect(const std::string& prefix, std::vector<TensorRef>& out) {
   const Shape wshape{cfg_.out_features, cfg_.in_features};
   if (cfg_.weight_norm) {
-    if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr});
-    out.push_back({prefix + "weight_g", {cfg_.out_features, 1}, TensorKind::parameter, wn_.g(), nullptr});
-    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr});
+    if (cfg_.bias)
+      out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr, bias_grad_.data()});
+    out.push_back({prefix + "weight_g", {cfg_.out_features, 1}, TensorKind::parameter, wn_.g(), nullptr, wn_.g_grad()});
+    out.push_back({prefix + "weight_v", wshape, TensorKind::parameter, wn_.v(), nullptr, wn_.v_grad()});
   } else {
     // nn.Linear registers weight before bias.
-    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr});
-    if (cfg_.bias) out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr});
+    out.push_back({prefix + "weight", wshape, TensorKind::parameter, weight_.data(), nullptr, weight_grad_.data()});
+    if (cfg_.bias)
+      out.push_back({prefix + "bias", {cfg_.out_features}, TensorKind::parameter, bias_.data(), nullptr, bias_grad_.data()});
   }
 }
 

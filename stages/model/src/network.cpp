@@ -26,6 +26,10 @@ void Network::reserve(std::size_t max_batch) {
   max_batch = std::max<std::size_t>(max_batch, 1);
   reserve_layers(max_batch);
   probabilities_.reserve(max_batch * n_classes());
+  d_gesture_.reserve(max_batch * n_classes());
+  d_domain_.reserve(max_batch * n_domains);
+  input_numel_ = input_size();
+  dinput_.reserve(max_batch * input_numel_);
   reserved_ = std::max(reserved_, max_batch);
 }
 
@@ -34,6 +38,7 @@ const Outputs& Network::forward(const float* input, std::size_t batch, Mode mode
     throw Error(Exit::usage, "{}: forward needs an input and at least one example (batch {})", architecture(), batch);
   if (batch > reserved_) reserve(batch);
   run(input, batch, mode, outputs_);
+  last_mode_ = mode;
   probabilities_.resize(outputs_.gesture_logits.dims);
   softmax(outputs_.gesture_logits, probabilities_.view());
   outputs_.probabilities = probabilities_.view();
@@ -47,6 +52,73 @@ void Network::predict(const float* inputs, std::size_t n, float* probabilities) 
     const Outputs& o = forward(inputs + i * in, b, Mode::eval);
     std::memcpy(probabilities + i * k, o.probabilities.data, b * k * sizeof(float));
   }
+}
+
+namespace {
+/// Adds scale * mean CE of (rows, k) logits and writes scale * dCE/dlogits = scale * (p - onehot) / rows.
+double cross_entropy_backward(ConstTensorView logits, std::span<const int> labels, double scale, TensorView dz) {
+  const std::size_t rows = logits.dims.n, k = logits.dims.c;
+  const double inv_rows = 1.0 / static_cast<double>(rows);
+  double total = 0.0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* z = logits.data + r * k;
+    float* d = dz.data + r * k;
+    double mx = static_cast<double>(z[0]);
+    for (std::size_t j = 1; j < k; ++j) mx = std::max(mx, static_cast<double>(z[j]));
+    double s = 0.0;
+    for (std::size_t j = 0; j < k; ++j) s += std::exp(static_cast<double>(z[j]) - mx);
+    const auto label = static_cast<std::size_t>(labels[r]);
+    total += mx + std::log(s) - static_cast<double>(z[label]);
+    for (std::size_t j = 0; j < k; ++j) {
+      const double p = std::exp(static_cast<double>(z[j]) - mx) / s;
+      d[j] = static_cast<float>(scale * inv_rows * (p - (j == label ? 1.0 : 0.0)));
+    }
+  }
+  return total * inv_rows;
+}
+
+// Takes the network (not its name) so that the name string is only built on failure.
+void check_labels(const Network& net, const char* what, std::span<const int> labels, std::size_t batch,
+                  std::size_t k) {
+  if (labels.size() != batch)
+    throw Error(Exit::usage, "{}: backward got {} {} labels for a batch of {}", net.architecture(), labels.size(),
+                what, batch);
+  for (std::size_t i = 0; i < batch; ++i)
+    if (labels[i] < 0 || static_cast<std::size_t>(labels[i]) >= k)
+      throw Error(Exit::usage, "{}: {} label {} of example {} is outside [0, {})", net.architecture(), what,
+                  labels[i], i, k);
+}
+}  // namespace
+
+double Network::backward(std::span<const int> gesture_labels, std::span<const int> domain_labels,
+                         double domain_weight) {
+  const std::size_t batch = outputs_.gesture_logits.dims.n;
+  if (last_mode_ != Mode::train || batch == 0)
+    throw Error(Exit::usage, "{}: backward needs a train-mode forward first", architecture());
+  check_labels(*this, "gesture", gesture_labels, batch, n_classes());
+  const bool domain = domain_weight != 0.0;
+  if (domain) check_labels(*this, "domain", domain_labels, batch, n_domains);
+  d_gesture_.resize(outputs_.gesture_logits.dims);
+  d_domain_.resize(outputs_.domain_logits.dims);
+  double loss = cross_entropy_backward(outputs_.gesture_logits, gesture_labels, 1.0, d_gesture_.view());
+  if (domain)
+    loss += domain_weight * cross_entropy_backward(outputs_.domain_logits, domain_labels, domain_weight, d_domain_.view());
+  else
+    std::fill(d_domain_.data(), d_domain_.data() + d_domain_.dims().numel(), 0.0f);
+  dinput_.resize({batch, 1, 1, input_numel_});  // input_size() would build a Shape (allocate)
+  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), dinput_.data());
+  return loss;
+}
+
+std::span<float> Network::gradient(const std::string& key) {
+  const TensorRef r = ref(key);
+  if (r.grad == nullptr) throw Error(Exit::usage, "{}: tensor '{}' is not a parameter, it has no gradient", architecture(), key);
+  return {r.grad, r.numel()};
+}
+
+void Network::zero_grad() {
+  for (const auto& r : refs())
+    if (r.grad != nullptr) std::fill(r.grad, r.grad + r.numel(), 0.0f);
 }
 
 // collect() only reads the layers' addresses; the refs' pointers are used for writing only by

@@ -33,7 +33,7 @@ TsdDnn::TsdDnn(const TsdDnnConfig& cfg)
   blocks_.reserve(cfg.hidden.size());
   for (std::size_t b = 0; b < cfg.hidden.size(); ++b) {
     blocks_.push_back({Linear({in, cfg.hidden[b], true, true}), BatchNorm({cfg.hidden[b], cfg.bn_eps, cfg.bn_momentum}),
-                       LeakyRelu(cfg.leaky_slope), Dropout({cfg.dropout, false, layer_seed(cfg.seed, b)})});
+                       LeakyRelu(cfg.leaky_slope), Dropout({cfg.dropout, false, layer_seed(cfg.seed, b)}), {}});
     in = cfg.hidden[b];
   }
   initialise(cfg.seed);
@@ -79,6 +79,8 @@ std::vector<std::pair<std::string, std::string>> TsdDnn::aliases() const {
 }
 
 void TsdDnn::reserve_layers(std::size_t max_batch) {
+  x_.reserve(max_batch * cfg_.n_inputs);
+  dfeat_.reserve(max_batch * feature_size());
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     blocks_[b].fc.reserve(max_batch);
     blocks_[b].bn.reserve(max_batch);
@@ -91,7 +93,13 @@ void TsdDnn::reserve_layers(std::size_t max_batch) {
 
 void TsdDnn::run(const float* input, std::size_t batch, Mode mode, Outputs& out) {
   ConstTensorView a{input, {batch, 1, 1, cfg_.n_inputs}};
+  if (mode == Mode::train) {
+    x_.resize(a.dims);
+    std::copy(input, input + a.dims.numel(), x_.data());
+    a = x_.view();
+  }
   for (auto& b : blocks_) {
+    b.input = a;
     a = b.fc.forward(a, mode);
     a = b.bn.forward(a, mode);
     a = b.act.forward(a, mode);
@@ -100,6 +108,24 @@ void TsdDnn::run(const float* input, std::size_t batch, Mode mode, Outputs& out)
   out.features = a;
   out.gesture_logits = head_.forward(a, mode);
   out.domain_logits = domain_.forward(reversal_.forward(a, mode), mode);
+}
+
+void TsdDnn::backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
+                      float* d_input) {
+  const ConstTensorView dh = head_.backward(features, d_gesture);
+  const ConstTensorView dd = domain_.backward(features, d_domain);
+  dfeat_.resize(features.dims);
+  reversal_.backward(dd, dfeat_.view());
+  for (std::size_t i = 0; i < dfeat_.dims().numel(); ++i) dfeat_.data()[i] += dh.data[i];
+  ConstTensorView d = dfeat_.view();
+  for (std::size_t k = blocks_.size(); k-- > 0;) {
+    Block& b = blocks_[k];
+    d = b.drop.backward(d);
+    d = b.act.backward(d);
+    d = b.bn.backward(d);
+    d = b.fc.backward(b.input, d);
+  }
+  std::copy(d.data, d.data + d.dims.numel(), d_input);
 }
 
 void TsdDnn::layers_changed() noexcept {

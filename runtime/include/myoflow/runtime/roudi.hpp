@@ -29,6 +29,7 @@ class Roudi {
   /// aborts when stopped within ~1.5 s of a client's death (iceoryx 2.0.3).
   void stop(bool settle = true) noexcept;
   const std::string& log_path() const noexcept { return log_path_; }
+  pid_t pid() const noexcept { return process_.pid(); }  // -1 when not started here
 
  private:
   ChildProcess process_;

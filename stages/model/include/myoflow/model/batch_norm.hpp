@@ -19,8 +19,10 @@
 // "bias" (beta, 0); buffers "running_mean" (0), "running_var" (1), "num_batches_tracked"
 // (int64 scalar, 0).
 //
-// State kept for backward (training issue): x_hat() (the normalised input of the last train
-// forward, rows x c) and inv_std() (1 / sqrt(var + eps), c).
+// Backward (train mode only, after a train forward): with x_hat() (the normalised input, rows x c)
+// and inv_std() (1 / sqrt(var + eps), c) of the last train forward, N = rows,
+//   dgamma = sum dY * x_hat,  dbeta = sum dY   (added to the gradient buffers, sums in double)
+//   dX = gamma * inv_std / N * (N dY - sum dY - x_hat * sum(dY * x_hat))
 //
 // A train-mode forward needs at least 2 rows (PyTorch refuses 1 value per channel too).
 // Allocation: only for a batch larger than any reserved or seen before. Not thread-safe.
@@ -51,6 +53,10 @@ class BatchNorm {
   /// in.dims.c must be channels. Train mode with fewer than 2 rows throws Error(usage).
   ConstTensorView forward(ConstTensorView in, Mode mode);
 
+  /// dy: dL/d output of the last train forward (same dims). Adds dgamma, dbeta and returns
+  /// dL/d input, valid until the next backward.
+  ConstTensorView backward(ConstTensorView dy);
+
   void parameters_changed() noexcept { stale_ = true; }
   /// gamma = 1, beta = 0, running_mean = 0, running_var = 1, num_batches_tracked = 0.
   void reset() noexcept;
@@ -75,6 +81,8 @@ class BatchNorm {
   std::vector<float> mean_, inv_std_;              // (c) statistics of the last train forward
   Tensor x_hat_;                                   // (rows, c) last train forward, for backward
   Tensor out_;                                     // (rows, c), same NHWC dims as the input
+  std::vector<float> gamma_grad_, beta_grad_;      // (c)
+  Tensor dx_;                                      // same dims as the input
   bool stale_ = true;                              // scale_/shift_ must be recomputed
 };
 

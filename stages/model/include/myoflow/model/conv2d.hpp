@@ -13,8 +13,9 @@
 // index (u*kw + t)*in + c, and W^T packed once per weight change. When the kernel covers the
 // whole input (a 1x1 output) the input already is the im2col matrix and is used as it is.
 //
-// State kept for backward (training issue): col() is the im2col matrix of the last forward
-// (dW = col^T dY, dcol = dY W, then col2im gives dX); the effective weight is effective_weight().
+// Backward: col() is the im2col matrix of the last forward; backward(X, dY) adds dW = dY^T col
+// (in double, through weight_norm.hpp's rule under weight norm) and db = sum of dY to the
+// gradient buffers, and returns dX = col2im(dY W) (W the effective weight of the last forward).
 //
 // Allocation: forward() allocates only for a batch larger than any reserved or seen before.
 // Not thread-safe; one instance per thread.
@@ -55,6 +56,10 @@ class Conv2d {
   /// parameters_changed() was called.
   ConstTensorView forward(ConstTensorView in, Mode mode);
 
+  /// in: this layer's input of the last forward, dy: dL/d output (output_dims(n)). Adds to the
+  /// parameter gradients and returns dL/d input (input_dims(n)), valid until the next backward.
+  ConstTensorView backward(ConstTensorView in, ConstTensorView dy);
+
   /// Call after writing parameters through their TensorRefs.
   void parameters_changed() noexcept { stale_ = true; }
   /// PyTorch's default: v (or weight) and bias ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), g = ||v||.
@@ -80,6 +85,12 @@ class Conv2d {
   std::vector<float> packed_;  // [u][t][c][o] = weight_[o][c][u][t]: W^T in im2col order, [fan_in][out]
   Tensor col_;                 // [n*oh*ow][fan_in] as rows x c
   Tensor out_;                 // NHWC (n, oh, ow, out)
+  std::vector<float> weight_grad_;  // (out, in, kh, kw) without weight norm
+  std::vector<float> bias_grad_;    // (out)
+  std::vector<double> gwc_, gw_;    // backward scratch: dL/dW [out][fan_in], im2col order / PyTorch order
+  std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order
+  Tensor dcol_;                     // [n*oh*ow][fan_in]
+  Tensor dx_;                       // NHWC input dims
   bool stale_ = true;          // packed_/weight_ must be recomputed from the parameters
 };
 

@@ -72,6 +72,8 @@ class SpectrogramConvNet final : public Network {
   void reserve_layers(std::size_t max_batch) override;
   void run(const float* input, std::size_t batch, Mode mode, Outputs& out) override;
   void layers_changed() noexcept override;
+  void backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
+                float* d_input) override;
 
  private:
   struct Block {
@@ -79,6 +81,7 @@ class SpectrogramConvNet final : public Network {
     BatchNorm bn;
     LeakyRelu act;
     Dropout drop;
+    ConstTensorView input;  // conv's input in the last forward
   };
   ConvNetConfig cfg_;
   Tensor x_;                  // the input permuted to NHWC (B, in_height, in_width, in_channels)
@@ -87,6 +90,7 @@ class SpectrogramConvNet final : public Network {
   Linear head_;               // _output
   GradientReversal reversal_;
   Linear domain_;             // _output_discriminator
+  Tensor dfeat_;              // (batch, features): dL/d features from both heads
 };
 
 }  // namespace myoflow::model

@@ -7,7 +7,7 @@
 // Randomness: std::mt19937_64 seeded at construction (reseed() restarts it); one 64-bit draw per
 // decision, kept when (draw >> 11) * 2^-53 >= p. Same seed, same masks, on every platform.
 //
-// State kept for backward (training issue): mask(), the factor (0 or 1/(1-p)) applied to each
+// Backward: mask(), the factor (0 or 1/(1-p)) applied to each
 // element (element-wise, rows x c) or each (example, channel) (channel-wise, n x c) in the last
 // train forward; empty when the layer was the identity. dX = dY * mask.
 // Allocation: only for a batch larger than any reserved or seen before. Not thread-safe.
@@ -38,8 +38,12 @@ class Dropout {
   void reserve(std::size_t max_numel) {
     out_.reserve(max_numel);
     mask_.reserve(max_numel);
+    dx_.reserve(max_numel);
   }
   ConstTensorView forward(ConstTensorView in, Mode mode);
+  /// dy: dL/d output of the last forward. Returns dy * mask (dy itself when the layer was the
+  /// identity), valid until the next backward.
+  ConstTensorView backward(ConstTensorView dy);
   const std::vector<float>& mask() const noexcept { return mask_; }
 
  private:
@@ -47,6 +51,7 @@ class Dropout {
   std::mt19937_64 rng_;
   std::vector<float> mask_;  // see above
   Tensor out_;               // same dims as the input
+  Tensor dx_;                // same dims as the input
 };
 
 }  // namespace myoflow::model

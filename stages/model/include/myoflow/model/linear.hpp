@@ -9,8 +9,10 @@
 // How: one GEMM against W^T [in][out], packed once per weight change (gemm.hpp), so a batch
 // gives bit-identical rows to single examples.
 //
-// State kept for backward (training issue): the network keeps each layer's input (the previous
-// layer's output buffer); dW = dY^T X, db = sum of dY, dX = dY W with effective_weight().
+// Backward: the network keeps each layer's input (the previous layer's output buffer);
+// backward(X, dY) adds dW = dY^T X (through weight_norm.hpp's rule under weight norm) and
+// db = sum of dY to the gradient buffers (accumulated in double per call), and returns
+// dX = dY W with the effective weight of the last forward.
 //
 // Allocation: forward() allocates only for a batch larger than any reserved or seen before.
 // Not thread-safe; one instance per thread.
@@ -44,6 +46,10 @@ class Linear {
   /// valid until the next forward. Train mode recomputes the effective weight first.
   ConstTensorView forward(ConstTensorView in, Mode mode);
 
+  /// in: this layer's input of the last forward, dy: dL/d output (same rows). Adds to the
+  /// parameter gradients and returns dL/d input, valid until the next backward.
+  ConstTensorView backward(ConstTensorView in, ConstTensorView dy);
+
   void parameters_changed() noexcept { stale_ = true; }
   /// PyTorch's default: v (or weight) and bias ~ U(-1/sqrt(in), 1/sqrt(in)), g = ||v||.
   void initialise(std::mt19937_64& rng);
@@ -61,6 +67,10 @@ class Linear {
   std::vector<float> bias_;    // (out)
   std::vector<float> packed_;  // W^T, [in][out]
   Tensor out_;                 // (rows, out)
+  std::vector<float> weight_grad_;  // (out, in) without weight norm
+  std::vector<float> bias_grad_;    // (out)
+  std::vector<double> gw_;          // (out, in) backward scratch: dL/d effective weight
+  Tensor dx_;                       // (rows, in)
   bool stale_ = true;
 };
 

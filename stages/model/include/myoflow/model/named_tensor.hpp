@@ -8,7 +8,8 @@
 //
 // A TensorRef points into the layer that owns the storage; it is valid until that layer is
 // destroyed or moved. Layers hand out refs on demand (collect()), so moving a network is safe.
-// The training issue adds a `grad` pointer beside `f32` (same shape, same layout).
+// `grad` points at the tensor's gradient buffer (parameters only; same shape, same layout),
+// which backward accumulates into and Network::zero_grad() clears.
 
 #include <cstdint>
 #include <string>
@@ -29,6 +30,7 @@ struct TensorRef {
   TensorKind kind = TensorKind::parameter;
   float* f32 = nullptr;            // float tensors, C order
   std::int64_t* i64 = nullptr;     // integer buffers (num_batches_tracked)
+  float* grad = nullptr;           // parameters: dL/d tensor, C order; nullptr for buffers
   std::size_t numel() const noexcept {
     std::size_t n = 1;
     for (auto d : shape) n *= d;

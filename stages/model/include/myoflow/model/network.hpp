@@ -23,6 +23,14 @@
 //
 // Parameters change through set() (checked) or parameter_data() (a raw view for an optimiser:
 // call parameters_changed() after writing, so that eval mode refreshes its cached weights).
+//
+// Training: forward(x, batch, Mode::train), then backward(gesture_labels, domain_labels, w) for
+// L = CE(gesture) + w * CE(domain), both mean over the batch. Gradients are ADDED to one buffer
+// per parameter (gradient(key), same shape and layout as the tensor), as PyTorch accumulates
+// .grad; zero_grad() clears them. The gradient reversal sits between the features and the
+// domain head, so (fixtures' gradient_notes) the domain head receives d(w * CE_d) while
+// everything below the features, the gesture head and input_gradient() receive
+// d(CE_g - lambda * w * CE_d). No allocation in backward() for batch <= reserved_batch().
 
 #include <cstddef>
 #include <cstdint>
@@ -69,6 +77,19 @@ class Network {
   /// Eval-mode class probabilities of n examples into probabilities[n][n_classes()], computed in
   /// chunks of reserved_batch() (each row equals a batch-1 forward bit for bit).
   void predict(const float* inputs, std::size_t n, float* probabilities);
+
+  /// Back-propagates L = CE(gesture) + domain_weight * CE(domain) through the last forward, which
+  /// must have been a train-mode one; labels: one per example of that batch, gesture labels in
+  /// [0, n_classes()), domain labels in {0, 1} (may be empty when domain_weight is 0, the domain
+  /// head then gets zero gradients). Returns L and adds the parameter gradients (see above).
+  /// Throws Error(usage) after an eval forward or for a label count or value out of range.
+  double backward(std::span<const int> gesture_labels, std::span<const int> domain_labels, double domain_weight);
+  /// dL/d input of the last backward, (batch, input_size()) in the input's (PyTorch) layout.
+  ConstTensorView input_gradient() const noexcept { return dinput_.view(); }
+  /// The gradient buffer of a parameter. Throws Error(usage) for an unknown key or a buffer.
+  std::span<float> gradient(const std::string& key);
+  /// Sets every parameter gradient to 0.
+  void zero_grad();
 
   // ---- named tensors (state_dict keys, PyTorch shapes; named_tensor.hpp) ----
   /// Every key, parameters and buffers, in state_dict order.
@@ -118,6 +139,10 @@ class Network {
   /// Fills features, gesture_logits and domain_logits.
   virtual void run(const float* input, std::size_t batch, Mode mode, Outputs& out) = 0;
   virtual void layers_changed() noexcept = 0;
+  /// Back-propagates dL/d gesture logits and dL/d domain logits (both (batch, k)) through the
+  /// last train forward (whose features are `features`); writes dL/d input, PyTorch layout.
+  virtual void backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
+                        float* d_input) = 0;
 
  private:
   std::vector<TensorRef> refs() const;
@@ -125,6 +150,11 @@ class Network {
 
   Tensor probabilities_;  // (batch, n_classes)
   Outputs outputs_;
+  Mode last_mode_ = Mode::eval;
+  Tensor d_gesture_;      // (batch, n_classes) dL/d gesture logits
+  Tensor d_domain_;       // (batch, 2) dL/d domain logits
+  Tensor dinput_;         // (batch, input_size())
+  std::size_t input_numel_ = 0;  // input_size(), cached by reserve()
   std::size_t reserved_ = 0;
 };
 

@@ -2,7 +2,7 @@
 // Row-wise softmax: p[r][k] = exp(z[r][k] - max_k z[r]) / sum_k exp(z[r][k] - max_k z[r]).
 // Subtracting the row maximum keeps it finite for any finite logits. The networks return logits
 // (the gesture head has no softmax, as in the reference) and expose this as `probabilities`.
-// Backward (training issue, with cross-entropy): dZ = p - onehot(label), divided by the batch.
+// Backward with cross-entropy (Network::backward): dZ = p - onehot(label), divided by the batch.
 // No allocation; `probs` may alias `logits`.
 
 #include "myoflow/model/tensor.hpp"

@@ -59,6 +59,8 @@ class TsdDnn final : public Network {
   void reserve_layers(std::size_t max_batch) override;
   void run(const float* input, std::size_t batch, Mode mode, Outputs& out) override;
   void layers_changed() noexcept override;
+  void backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
+                float* d_input) override;
 
  private:
   struct Block {
@@ -66,8 +68,11 @@ class TsdDnn final : public Network {
     BatchNorm bn;
     LeakyRelu act;
     Dropout drop;
+    ConstTensorView input;  // fc's input in the last forward
   };
   TsdDnnConfig cfg_;
+  Tensor x_;       // train mode: a copy of the input (backward reads it)
+  Tensor dfeat_;   // (batch, features): dL/d features from both heads
   std::vector<Block> blocks_;
   Linear head_;    // _output
   GradientReversal reversal_;

@@ -10,8 +10,9 @@
 // Layout: v and w [out][fan_in] row-major, fan_in = the product of all dims but 0 in PyTorch
 // order (conv: in*kh*kw, index (ic*kh + y)*kw + x); g [out].
 //
-// Backward (training issue): with gw = dL/dw and n = ||v[o]||, dL/dg = <gw, v> / n and
-// dL/dv = (g / n) * (gw - (dL/dg / n) * v); norms() keeps n from the last compute().
+// Backward: with gw = dL/dw and n = ||v[o]||, dL/dg = <gw, v> / n and
+// dL/dv = (g / n) * (gw - (dL/dg / n) * v), with n from the last compute(); backward() adds
+// them to g_grad() and v_grad() (same layouts as g and v), in double.
 
 #include <cstddef>
 #include <vector>
@@ -30,17 +31,22 @@ class WeightNorm {
   float* g() noexcept { return g_.data(); }  // [out]
   const float* v() const noexcept { return v_.data(); }
   const float* g() const noexcept { return g_.data(); }
+  float* g_grad() noexcept { return g_grad_.data(); }  // [out]
+  float* v_grad() noexcept { return v_grad_.data(); }  // [out][fan_in]
   /// ||v[o]|| from the last compute(), [out].
   const std::vector<double>& norms() const noexcept { return norm_; }
 
   /// Writes the effective weight w [out][fan_in]. A zero row of v gives a non-finite row (as PyTorch).
   void compute(float* w) noexcept;
+  /// Adds dL/dg and dL/dv for gw = dL/dw [out][fan_in] (the weight of the last compute()).
+  void backward(const double* gw) noexcept;
 
  private:
   std::size_t out_ = 0, fan_in_ = 0;
   std::vector<float> v_;      // [out][fan_in]
   std::vector<float> g_;      // [out]
   std::vector<double> norm_;  // [out], from the last compute()
+  std::vector<float> g_grad_, v_grad_;  // like g_ and v_
 };
 
 }  // namespace myoflow::model

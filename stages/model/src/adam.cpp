@@ -1,0 +1,61 @@
+#include "myoflow/model/adam.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::model {
+
+namespace {
+void check(const AdamConfig& c) {
+  if (!(c.lr > 0.0) || !(c.beta1 >= 0.0 && c.beta1 < 1.0) || !(c.beta2 >= 0.0 && c.beta2 < 1.0) || !(c.eps >= 0.0))
+    throw Error(Exit::usage, "adam: lr {} must be > 0, betas ({}, {}) in [0, 1), eps {} >= 0", c.lr, c.beta1, c.beta2,
+                c.eps);
+}
+}  // namespace
+
+Adam::Adam(Network& net, const AdamConfig& cfg) : net_(&net), cfg_(cfg) {
+  check(cfg);
+  for (const auto& key : net.parameter_names()) {
+    Slot s;
+    s.param = net.tensor_data(key);
+    s.grad = net.gradient(key);
+    s.m.assign(s.param.size(), 0.0f);
+    s.v.assign(s.param.size(), 0.0f);
+    slots_.push_back(std::move(s));
+  }
+}
+
+void Adam::set_lr(double lr) {
+  AdamConfig c = cfg_;
+  c.lr = lr;
+  check(c);
+  cfg_ = c;
+}
+
+void Adam::step() {
+  ++t_;
+  const double b1 = cfg_.beta1, b2 = cfg_.beta2, t = static_cast<double>(t_);
+  const double step_size = cfg_.lr / (1.0 - std::pow(b1, t));
+  const double sqrt_bc2 = std::sqrt(1.0 - std::pow(b2, t));
+  for (auto& s : slots_) {
+    const std::size_t n = s.param.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double g = static_cast<double>(s.grad[i]);
+      const double m = b1 * static_cast<double>(s.m[i]) + (1.0 - b1) * g;
+      const double v = b2 * static_cast<double>(s.v[i]) + (1.0 - b2) * g * g;
+      s.m[i] = static_cast<float>(m);
+      s.v[i] = static_cast<float>(v);
+      const double denom = std::sqrt(v) / sqrt_bc2 + cfg_.eps;
+      s.param[i] = static_cast<float>(static_cast<double>(s.param[i]) - step_size * m / denom);
+    }
+  }
+  net_->parameters_changed();
+}
+
+void Adam::zero_grad() noexcept {
+  for (auto& s : slots_) std::fill(s.grad.begin(), s.grad.end(), 0.0f);
+}
+
+}  // namespace myoflow::model
