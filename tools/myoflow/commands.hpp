@@ -5,7 +5,14 @@
 #include <string>
 #include <vector>
 
+#include "myoflow/pipeline/graph.hpp"
+
 namespace myoflow::tool {
+
+/// A folder for logs: `requested` (created), or a new /tmp/<prefix>-XXXXXX.
+std::string make_work_dir(const std::string& requested, const char* prefix);
+/// What each node of a launched graph wrote on stdout (the sink's report), then where the logs are.
+void print_node_outputs(const pipeline::Graph& g, const std::string& work_dir);
 
 struct DemoOptions {
   std::string train_source = "bundled:?split=train";    // calibration: the labelled session

@@ -2,8 +2,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <stdlib.h>
-
 #include "commands.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
@@ -164,18 +162,10 @@ int main(int argc, char** argv) {
       pipeline::apply_overrides(g, graph_overrides);
       const std::string bin = runtime::executable_dir();
       if (launch->parsed()) {
-        if (lo.work_dir.empty()) {
-          std::string tmpl = "/tmp/myoflow-launch-XXXXXX";
-          if (mkdtemp(tmpl.data()) == nullptr) throw Error(Exit::unavailable, "cannot create a folder under /tmp");
-          lo.work_dir = tmpl;
-        }
+        lo.work_dir = tool::make_work_dir(lo.work_dir, "myoflow-launch");
         lo.bin_dir = bin;
         const int code = pipeline::launch(g, lo);
-        for (const auto& n : g.nodes) {
-          const std::string out = runtime::read_file(lo.work_dir + "/" + n.id + ".out");
-          if (!out.empty()) fmt::print("\n{}", out);
-        }
-        fmt::print("logs: {}\n", lo.work_dir);
+        tool::print_node_outputs(g, lo.work_dir);
         return code;
       }
       const auto r = pipeline::check_graph(g, bin);
