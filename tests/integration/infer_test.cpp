@@ -10,69 +10,31 @@
 
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "harness.hpp"
 
 using namespace myoflow::runtime;
+using myoflow::test::bin;
+using myoflow::test::Graph;
+using myoflow::test::run_tool;
 
 namespace {
 
-std::string bin(const std::string& name) { return executable_dir() + "/" + name; }
-
-std::string run_tool(const std::string& dir, const std::string& name, const std::vector<std::string>& args) {
-  ChildProcess::Options o;
-  o.stdout_path = dir + "/" + name + ".out";
-  o.stderr_path = dir + "/" + name + ".log";
-  auto argv = args;
-  argv.insert(argv.begin(), bin("myoflow"));
-  auto p = ChildProcess::spawn(argv, o);
-  const auto code = p.wait(300);
-  REQUIRE(code.has_value());
-  REQUIRE_MESSAGE(*code == 0, read_file(o.stderr_path));
-  return read_file(o.stdout_path);
-}
-
-struct Graph {
-  std::string dir;
-  Roudi roudi;
-  std::vector<std::pair<std::string, ChildProcess>> stages;
-  explicit Graph(const std::string& name) {
-    dir = (std::filesystem::temp_directory_path() / name).string();
-    std::filesystem::create_directories(dir);
-    roudi = Roudi::start(default_mempools(), dir);
-  }
-  void start(const std::string& name, std::vector<std::string> argv) {
-    ChildProcess::Options o;
-    o.stdout_path = dir + "/" + name + ".out";
-    o.stderr_path = dir + "/" + name + ".log";
-    o.ready_pipe = true;
-    argv.push_back("name=" + name);
-    stages.emplace_back(name, ChildProcess::spawn(argv, o));
-    REQUIRE_MESSAGE(stages.back().second.wait_ready(30), read_file(o.stderr_path));
-  }
-  void start_chain(const std::string& source, const std::string& model, const std::string& pace) {
-    const std::vector<std::string> lossless = {"in.overflow=block", "in.depth=64"};
-    auto with = [&](std::vector<std::string> a, bool in, bool out) {
-      if (in) a.insert(a.end(), {"in.overflow=block", "in.depth=64"});
-      if (out) a.insert(a.end(), {"out.overflow=block", "out.depth=64"});
-      return a;
-    };
-    start("sink", with({bin("myoflow-sink"), "stage_id=5", "in=predictions", "type=Prediction"}, true, false));
-    start("infer", with({bin("myoflow-infer"), "stage_id=4", "in=features", "out=predictions", "model_file=" + model,
+// ingest -> filter -> features(htd) -> infer(model) -> sink, every edge lossless (block).
+void start_chain(Graph& g, const std::string& source, const std::string& model, const std::string& pace) {
+  auto with = [&](std::vector<std::string> a, bool in, bool out) {
+    if (in) a.insert(a.end(), {"in.overflow=block", "in.depth=64"});
+    if (out) a.insert(a.end(), {"out.overflow=block", "out.depth=64"});
+    return a;
+  };
+  g.start("sink", with({bin("myoflow-sink"), "stage_id=5", "in=predictions", "type=Prediction"}, true, false));
+  g.start("infer", with({bin("myoflow-infer"), "stage_id=4", "in=features", "out=predictions", "model_file=" + model,
                          "wait_for_subscribers_s=10"}, true, true));
-    start("features", with({bin("myoflow-features"), "stage_id=3", "in=filtered", "out=features", "sets=htd",
+  g.start("features", with({bin("myoflow-features"), "stage_id=3", "in=filtered", "out=features", "sets=htd",
                             "wait_for_subscribers_s=10"}, true, true));
-    start("filter", with({bin("myoflow-filter"), "stage_id=2", "in=raw", "out=filtered", "wait_for_subscribers_s=10"},
+  g.start("filter", with({bin("myoflow-filter"), "stage_id=2", "in=raw", "out=filtered", "wait_for_subscribers_s=10"},
                          true, true));
-    start("ingest", with({bin("myoflow-ingest"), "stage_id=1", "source=" + source, "pace=" + pace, "out=raw"}, false, true));
-  }
-  std::string finish() {
-    for (auto& [name, p] : stages) {
-      const auto code = p.wait(120);
-      CHECK_MESSAGE(code.has_value(), name << " did not end; logs in " << dir);
-      if (code) CHECK_MESSAGE(*code == 0, name << " failed: " << read_file(dir + "/" + name + ".log"));
-    }
-    return read_file(dir + "/sink.out");
-  }
-};
+  g.start("ingest", with({bin("myoflow-ingest"), "stage_id=1", "source=" + source, "pace=" + pace, "out=raw"}, false, true));
+}
 
 std::string find(const std::string& text, const std::string& pattern) {
   std::smatch m;
@@ -94,7 +56,7 @@ TEST_CASE("the infer stage classifies the bundled test cycle exactly as myoflow 
   const std::string offline = run_tool(g.dir, "predict", {"predict", "--model", g.dir + "/lda.myom", "--features",
                                                           g.dir + "/test/htd.npy", "--labels", g.dir + "/test/labels.npy",
                                                           "--out", g.dir + "/probs.npy"});
-  g.start_chain(source, g.dir + "/lda.myom", "fast");
+  start_chain(g, source, g.dir + "/lda.myom", "fast");
   const std::string online = g.finish();
   const std::string windows = find(offline, R"((\d+) windows in)");
   CHECK(find(online, R"(accuracy ([0-9.]+) %)") == find(offline, R"(accuracy ([0-9.]+) %)"));
@@ -109,7 +71,7 @@ TEST_CASE("a ModelUpdate is swapped in between windows and a corrupted one is re
   for (const std::string v : {"1", "2"})
     run_tool(g.dir, "fit" + v, {"model", "fit-lda", "--features", g.dir + "/train/htd.npy", "--labels", g.dir + "/train/labels.npy",
                                 "--feature-set", "htd", "--version", v, "--out", g.dir + "/lda" + v + ".myom"});
-  g.start_chain("bundled:?split=test&cycles=0&gestures=0-3", g.dir + "/lda1.myom", "x4");  // 20 s of signal in 5 s
+  start_chain(g, "bundled:?split=test&cycles=0&gestures=0-3", g.dir + "/lda1.myom", "x4");  // 20 s of signal in 5 s
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   run_tool(g.dir, "publish-bad", {"model", "publish", g.dir + "/lda2.myom", "--corrupt"});
   run_tool(g.dir, "publish-good", {"model", "publish", g.dir + "/lda2.myom"});

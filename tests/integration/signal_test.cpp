@@ -12,41 +12,15 @@
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
 #include "../unit/support/fixtures.hpp"
+#include "harness.hpp"
 
 using namespace myoflow;
 using namespace myoflow::runtime;
+using myoflow::test::bin;
+using myoflow::test::Graph;
+using myoflow::test::run_tool;
 
 namespace {
-
-std::string bin(const std::string& name) { return executable_dir() + "/" + name; }
-
-struct Graph {
-  std::string dir;
-  Roudi roudi;
-  std::vector<ChildProcess> stages;
-  explicit Graph(const std::string& name) {
-    dir = (std::filesystem::temp_directory_path() / name).string();
-    std::filesystem::create_directories(dir);
-    roudi = Roudi::start(default_mempools(), dir);
-  }
-  void start(const std::string& name, std::vector<std::string> argv) {
-    ChildProcess::Options o;
-    o.stdout_path = dir + "/" + name + ".out";
-    o.stderr_path = dir + "/" + name + ".log";
-    o.ready_pipe = true;
-    argv.push_back("name=" + name);
-    stages.push_back(ChildProcess::spawn(argv, o));
-    REQUIRE_MESSAGE(stages.back().wait_ready(30), read_file(o.stderr_path));
-  }
-  // Waits for every stage (the sink ends at end of stream, the others forward it and exit).
-  void finish(double timeout_s) {
-    for (auto& s : stages) {
-      const auto code = s.wait(timeout_s);
-      CHECK_MESSAGE(code.has_value(), "a stage did not end; logs in " << dir);
-      if (code) CHECK_MESSAGE(*code == 0, "a stage failed; logs in " << dir);
-    }
-  }
-};
 
 // Lossless edges for an exact comparison: the publisher waits for a slow consumer.
 std::vector<std::string> blocking(const std::string& port) {
@@ -70,20 +44,13 @@ void run_graph(Graph& g, const std::string& source, const std::string& sets, con
   g.start("ingest",
           cat(std::vector<std::string>{bin("myoflow-ingest"), "stage_id=1", "source=" + source, "pace=fast", "out=raw"},
               blocking("out")));
-  g.finish(120);
+  g.finish();
 }
 
 void extract(const Graph& g, const std::string& source, const std::string& sets, const std::vector<std::string>& extra) {
-  ChildProcess::Options o;
-  o.stdout_path = g.dir + "/extract.out";
-  o.stderr_path = g.dir + "/extract.log";
-  auto argv = cat(std::vector<std::string>{bin("myoflow"), "extract", "--source", source, "--features", sets, "--out",
-                                           g.dir + "/offline"},
-                  extra);
-  auto p = ChildProcess::spawn(argv, o);
-  const auto code = p.wait(120);
-  REQUIRE(code.has_value());
-  REQUIRE_MESSAGE(*code == 0, read_file(o.stderr_path));
+  std::vector<std::string> args = {"extract", "--source", source, "--features", sets, "--out", g.dir + "/offline"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  run_tool(g.dir, "extract", args);
 }
 
 void same_arrays(const std::string& a, const std::string& b) {

@@ -1,0 +1,67 @@
+#pragma once
+// What the graph-level integration tests share: run a myoflow command, and a graph of stage
+// processes under a RouDi of its own (each test case runs in private namespaces: isolate.sh).
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/roudi.hpp"
+
+namespace myoflow::test {
+
+inline std::string bin(const std::string& name) { return runtime::executable_dir() + "/" + name; }
+
+/// Runs `myoflow <args>` with its output in dir/<name>.{out,log}; requires exit 0; returns stdout.
+inline std::string run_tool(const std::string& dir, const std::string& name, const std::vector<std::string>& args) {
+  runtime::ChildProcess::Options o;
+  o.stdout_path = dir + "/" + name + ".out";
+  o.stderr_path = dir + "/" + name + ".log";
+  std::vector<std::string> argv = {bin("myoflow")};
+  argv.insert(argv.end(), args.begin(), args.end());
+  auto p = runtime::ChildProcess::spawn(argv, o);
+  const auto code = p.wait(300);
+  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(*code == 0, runtime::read_file(o.stderr_path));
+  return runtime::read_file(o.stdout_path);
+}
+
+/// Stage processes started by hand, each with dir/<name>.{out,log}, under a RouDi of its own.
+struct Graph {
+  std::string dir;
+  runtime::Roudi roudi;
+  std::vector<std::pair<std::string, runtime::ChildProcess>> stages;
+
+  explicit Graph(const std::string& name) {
+    dir = (std::filesystem::temp_directory_path() / name).string();
+    std::filesystem::create_directories(dir);
+    roudi = runtime::Roudi::start(runtime::default_mempools(), dir);
+  }
+  /// Starts argv with name=<name> and waits until it reports ready.
+  void start(const std::string& name, std::vector<std::string> argv) {
+    runtime::ChildProcess::Options o;
+    o.stdout_path = dir + "/" + name + ".out";
+    o.stderr_path = dir + "/" + name + ".log";
+    o.ready_pipe = true;
+    argv.push_back("name=" + name);
+    stages.emplace_back(name, runtime::ChildProcess::spawn(argv, o));
+    REQUIRE_MESSAGE(stages.back().second.wait_ready(30), runtime::read_file(o.stderr_path));
+  }
+  /// Waits for every stage to exit cleanly (the sink ends at end of stream, the others forward
+  /// it and exit); returns what the node called "sink" printed, if there is one.
+  std::string finish(double timeout_s = 120) {
+    for (auto& [name, p] : stages) {
+      const auto code = p.wait(timeout_s);
+      CHECK_MESSAGE(code.has_value(), name << " did not end; logs in " << dir);
+      if (code) CHECK_MESSAGE(*code == 0, name << " failed: " << runtime::read_file(dir + "/" + name + ".log"));
+    }
+    const std::string sink = dir + "/sink.out";
+    return std::filesystem::exists(sink) ? runtime::read_file(sink) : std::string();
+  }
+};
+
+}  // namespace myoflow::test
