@@ -1,4 +1,7 @@
-add_executable(myoflow main.cpp demo.cpp bench_transport.cpp extract.cpp features_cmd.cpp model_cmd.cpp)
-target_link_libraries(myoflow PRIVATE myoflow::runtime myoflow::ingest myoflow::filter myoflow::features myoflow::model myoflow::pipeline CLI11::CLI11 ZLIB::ZLIB)
+# The `myoflow` tool: one subcommand per file (commands.hpp), wired up in main.cpp.
+file(GLOB MYOFLOW_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(myoflow ${MYOFLOW_TOOL_SOURCES})
+target_link_libraries(myoflow PRIVATE myoflow::runtime myoflow::ingest myoflow::filter myoflow::features myoflow::model
+                      myoflow::relabel myoflow::adapt myoflow::pipeline CLI11::CLI11 ZLIB::ZLIB)
 target_compile_definitions(myoflow PRIVATE MYOFLOW_VERSION="${PROJECT_VERSION}")
 myoflow_warnings(myoflow)

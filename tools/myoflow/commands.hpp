@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "data.hpp"
 #include "myoflow/pipeline/graph.hpp"
 
 namespace myoflow::tool {
@@ -58,6 +59,19 @@ struct ExtractOptions {
   std::string out_dir;
 };
 int run_extract(const ExtractOptions& o);
+/// What run_extract writes, in memory: per set, (windows x shape) float32 values.
+struct Extracted {
+  std::vector<std::string> set_names;
+  std::vector<std::vector<std::size_t>> shapes;   // per set, one window's shape
+  std::vector<std::vector<float>> values;         // per set
+  std::vector<std::int32_t> labels;               // per window
+  std::vector<std::int32_t> windows;              // per window: session, recording, k, first sample
+  std::string description;
+  std::uint32_t n_channels = 0;
+  double sample_rate_hz = 0, signal_s = 0, elapsed_s = 0;
+  std::size_t recordings = 0;
+};
+Extracted extract(const ExtractOptions& o);
 
 /// What a model file says about the data it reads (model_file.hpp ModelMeta).
 struct ModelCommonOptions {
@@ -93,5 +107,53 @@ struct ModelPublishOptions {
   bool corrupt = false;  // flip a byte after the CRC: what a receiver must reject (tests)
 };
 int run_model_publish(const ModelPublishOptions& o);
+
+/// `myoflow relabel`: pseudo-labels of a softmax .npy (docs/relabel.md). Lengths in seconds.
+struct RelabelOptions {
+  std::string probs;                 // .npy (windows, classes), float32 or float64
+  std::string out;                   // int32 .npy (windows,), -1 = removed
+  std::string method = "heuristic";  // heuristic | mv
+  bool look_back = false;            // heuristic: entropy look-back on kept transitions
+  double threshold = 0.65;           // heuristic: theta (0.85 for 7 classes)
+  double window_s = 1.5, max_unstable_s = 2.0, look_back_s = 0.5, hop_s = 0.05;
+  double mv_half_window_s = 1.0;     // MV: 20 segments before, 19 after at 50 ms
+  std::string offsets;               // int64 .npy of sequence boundaries {0, ..., windows}; "" = one sequence
+  std::string labels;                // true labels .npy: print the pseudo-label accuracy
+  bool per_recording = false;        // cut at every change of --labels (the training-session protocol)
+};
+int run_relabel(const RelabelOptions& o);
+
+
+/// Options every training command shares (0 / empty: the method's reference value).
+struct TrainCommonOptions {
+  double lr = 0;
+  std::size_t batch = 0;
+  int max_epochs = 0;
+  int patience = 0;
+  std::uint64_t seed = 1;
+  std::string log;     // JSON lines, one per epoch
+  bool quiet = false;  // no progress lines
+};
+struct TrainOptions {
+  DataSpec data;
+  std::string arch = "tsd-dnn";  // convnet | tsd-dnn | lda
+  std::string init;              // a model to start from (recalibration)
+  std::vector<std::int32_t> classes;
+  double validation = 0.1;
+  std::string training_data, out;
+  TrainCommonOptions common;
+};
+int run_train(const TrainOptions& o);
+struct AdaptOptions {
+  std::string model, source, target, method = "scadann", out;
+  std::string scope = "session";   // session | recording
+  double threshold = 0.65;         // scadann heuristic
+  bool no_look_back = false;
+  bool reference_steps = false;    // the authors' two optimiser steps per iteration
+  std::vector<std::string> replay; // scadann: earlier sessions, pseudo-labelled (extract folders)
+  std::string pseudo_out;          // .npy: the pseudo-labels made (gesture ids, -1 dropped)
+  TrainCommonOptions common;
+};
+int run_adapt(const AdaptOptions& o);
 
 }  // namespace myoflow::tool

@@ -21,8 +21,7 @@
 
 namespace myoflow::tool {
 
-int run_extract(const ExtractOptions& o) {
-  if (o.out_dir.empty()) throw Error(Exit::usage, "--out is required");
+Extracted extract(const ExtractOptions& o) {
   if (o.filter != "streaming" && o.filter != "reference" && o.filter != "none")
     throw Error(Exit::usage, "--filter {} is not one of streaming, reference, none", o.filter);
   for (const auto& p : o.plugins) features::load_plugin(features::builtin_registry(), p);
@@ -73,20 +72,41 @@ int run_extract(const ExtractOptions& o) {
     signal_s += static_cast<double>(rec->n_samples()) / rec->sample_rate_hz;
     ++recordings;
   }
-  const double elapsed_s = static_cast<double>(runtime::now_ns() - t_start) / 1e9;
-
-  std::filesystem::create_directories(o.out_dir);
-  const std::size_t n = labels.size();
+  Extracted r;
+  r.elapsed_s = static_cast<double>(runtime::now_ns() - t_start) / 1e9;
+  r.signal_s = signal_s;
+  r.recordings = recordings;
+  r.description = info.description;
+  r.n_channels = info.n_channels;
+  r.sample_rate_hz = info.sample_rate_hz;
+  r.set_names = pipeline.set_names();
   for (std::size_t i = 0; i < values.size(); ++i) {
     const auto& shape = pipeline.shape(static_cast<std::uint32_t>(i));
-    std::vector<std::size_t> dims = {n};
+    std::vector<std::size_t> dims;
     for (std::uint32_t d = 0; d < shape.n_dims; ++d) dims.push_back(shape.dims[d]);
-    runtime::write_npy(o.out_dir + "/" + pipeline.set_names()[i] + ".npy", dims, values[i].data());
+    r.shapes.push_back(dims);
   }
-  runtime::write_npy(o.out_dir + "/labels.npy", {n}, labels.data());
-  runtime::write_npy(o.out_dir + "/windows.npy", {n, 4}, windows.data());
+  r.values = std::move(values);
+  r.labels = std::move(labels);
+  r.windows = std::move(windows);
+  return r;
+}
+
+int run_extract(const ExtractOptions& o) {
+  if (o.out_dir.empty()) throw Error(Exit::usage, "--out is required");
+  const Extracted r = extract(o);
+
+  std::filesystem::create_directories(o.out_dir);
+  const std::size_t n = r.labels.size();
+  for (std::size_t i = 0; i < r.values.size(); ++i) {
+    std::vector<std::size_t> dims = {n};
+    dims.insert(dims.end(), r.shapes[i].begin(), r.shapes[i].end());
+    runtime::write_npy(o.out_dir + "/" + r.set_names[i] + ".npy", dims, r.values[i].data());
+  }
+  runtime::write_npy(o.out_dir + "/labels.npy", {n}, r.labels.data());
+  runtime::write_npy(o.out_dir + "/windows.npy", {n, 4}, r.windows.data());
   fmt::print("{}: {} recordings, {:.1f} s of signal -> {} windows x {} set(s) in {:.3f} s ({:.0f}x real time); wrote {}\n",
-             info.description, recordings, signal_s, n, values.size(), elapsed_s, signal_s / elapsed_s, o.out_dir);
+             r.description, r.recordings, r.signal_s, n, r.values.size(), r.elapsed_s, r.signal_s / r.elapsed_s, o.out_dir);
   return 0;
 }
 

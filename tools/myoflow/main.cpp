@@ -117,6 +117,66 @@ int main(int argc, char** argv) {
   predict->add_option("--features", pr.features, ".npy (windows, ...)")->required();
   predict->add_option("--out", pr.out, "probabilities .npy (windows, classes)")->required();
   predict->add_option("--labels", pr.labels, "labels.npy: also print the accuracy");
+  tool::RelabelOptions rl;
+  auto* relabel_cmd = app.add_subcommand(
+      "relabel", "pseudo-labels of a softmax .npy: the SCADANN stability heuristic or MV; -1 marks removed windows");
+  relabel_cmd->add_option("--probs", rl.probs, "probabilities .npy (windows, classes), float32 or float64")->required();
+  relabel_cmd->add_option("--out", rl.out, "pseudo-labels .npy (windows,) int32, -1 = removed")->required();
+  relabel_cmd->add_option("--method", rl.method, "heuristic or mv")->capture_default_str();
+  relabel_cmd->add_flag("--look-back", rl.look_back, "heuristic: relabel back to the entropy jump on kept transitions");
+  relabel_cmd->add_option("--threshold", rl.threshold, "heuristic: stability threshold theta (0.85 for 7 classes)")
+      ->capture_default_str();
+  relabel_cmd->add_option("--window-s", rl.window_s, "heuristic: stability window W")->capture_default_str();
+  relabel_cmd->add_option("--max-unstable-s", rl.max_unstable_s, "heuristic: longest instability kept")->capture_default_str();
+  relabel_cmd->add_option("--look-back-s", rl.look_back_s, "heuristic: look-back length")->capture_default_str();
+  relabel_cmd->add_option("--mv-half-window-s", rl.mv_half_window_s, "mv: window before (and after) each window")
+      ->capture_default_str();
+  relabel_cmd->add_option("--hop-s", rl.hop_s, "hop between windows")->capture_default_str();
+  relabel_cmd->add_option("--offsets", rl.offsets, "int .npy of sequence boundaries 0 .. windows, each run on its own");
+  relabel_cmd->add_option("--labels", rl.labels, "true labels .npy: also print the pseudo-label accuracy");
+  relabel_cmd->add_flag("--per-recording", rl.per_recording, "run on each run of equal --labels on its own (training sessions)");
+
+  const auto add_training = [](CLI::App* c, tool::TrainCommonOptions& t) {
+    c->add_option("--lr", t.lr, "learning rate (default: the reference's for the architecture)");
+    c->add_option("--batch", t.batch, "batch size (default: the method's reference value)");
+    c->add_option("--max-epochs", t.max_epochs, "epoch limit (default 500)");
+    c->add_option("--patience", t.patience, "early-stopping patience in epochs (default 10)");
+    c->add_option("--seed", t.seed, "seed of splits, shuffles, dropout and VAT noise")->capture_default_str();
+    c->add_option("--log", t.log, "append one JSON line per epoch to this file");
+    c->add_flag("--quiet", t.quiet, "no progress lines");
+  };
+  const auto add_data = [](CLI::App* c, tool::DataSpec& d) {
+    c->add_option("--features", d.features, "feature set the model reads")->capture_default_str();
+    c->add_option("--options", d.options, "feature-set parameters <set>.<key>=<value>")->delimiter(',');
+    c->add_option("--filter", d.filter, "streaming, reference (per window, as the paper) or none")->capture_default_str();
+    c->add_option("--window-ms", d.window_ms, "window length")->capture_default_str();
+    c->add_option("--hop-ms", d.hop_ms, "hop between windows")->capture_default_str();
+  };
+  tool::TrainOptions tr;
+  auto* train_cmd = app.add_subcommand("train", "train a model on labelled data (a source URI or an extract folder)");
+  train_cmd->add_option("--source", tr.data.source, "labelled data: source URI or `myoflow extract` folder")->required();
+  train_cmd->add_option("--arch", tr.arch, "convnet, tsd-dnn or lda")->capture_default_str();
+  train_cmd->add_option("--init", tr.init, "start from this model (recalibration); its feature settings are used");
+  train_cmd->add_option("--classes", tr.classes, "gesture ids that are classes, in order (default: every id found)")->delimiter(',');
+  train_cmd->add_option("--validation", tr.validation, "held-out fraction for early stopping")->capture_default_str();
+  train_cmd->add_option("--training-data", tr.training_data, "provenance written into the model (default: the source)");
+  train_cmd->add_option("--out", tr.out, "model file to write")->required();
+  add_data(train_cmd, tr.data);
+  add_training(train_cmd, tr.common);
+  tool::AdaptOptions ad;
+  auto* adapt_cmd = app.add_subcommand("adapt", "adapt a trained network to an unlabelled session (no target label is read)");
+  adapt_cmd->add_option("--model", ad.model, "the trained model (source)")->required();
+  adapt_cmd->add_option("--source", ad.source, "labelled source data: URI or extract folder (all but adabn)");
+  adapt_cmd->add_option("--target", ad.target, "unlabelled target session: URI or extract folder")->required();
+  adapt_cmd->add_option("--method", ad.method, "adabn, adabn-last-batch, dann, vada, dirt-t, mv, scadann")->capture_default_str();
+  adapt_cmd->add_option("--scope", ad.scope, "pseudo-labels over the whole session or per recording")->capture_default_str();
+  adapt_cmd->add_option("--threshold", ad.threshold, "scadann: stability threshold")->capture_default_str();
+  adapt_cmd->add_flag("--no-look-back", ad.no_look_back, "scadann: no look-back at transitions");
+  adapt_cmd->add_flag("--reference-steps", ad.reference_steps, "dann, scadann: the authors' two steps per iteration");
+  adapt_cmd->add_option("--replay", ad.replay, "scadann: earlier sessions' pseudo-labelled extract folders");
+  adapt_cmd->add_option("--pseudo-out", ad.pseudo_out, "mv, scadann: write the pseudo-labels (.npy, -1 dropped)");
+  adapt_cmd->add_option("--out", ad.out, "model file to write")->required();
+  add_training(adapt_cmd, ad.common);
 
   auto* graph = app.add_subcommand("graph", "graph files: check them, draw them");
   graph->require_subcommand(1);
@@ -156,6 +216,9 @@ int main(int argc, char** argv) {
     if (model_import->parsed()) return tool::run_model_import(mi);
     if (fit_lda->parsed()) return tool::run_fit_lda(fl);
     if (predict->parsed()) return tool::run_predict(pr);
+    if (train_cmd->parsed()) return tool::run_train(tr);
+    if (adapt_cmd->parsed()) return tool::run_adapt(ad);
+    if (relabel_cmd->parsed()) return tool::run_relabel(rl);
     if (model_publish->parsed()) return tool::run_model_publish(mp);
     if (graph_check->parsed() || graph_dot->parsed() || launch->parsed()) {
       auto g = pipeline::load_graph(graph_file);

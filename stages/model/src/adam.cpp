@@ -54,6 +54,33 @@ void Adam::step() {
   net_->parameters_changed();
 }
 
+AdamState Adam::state() const {
+  AdamState s;
+  s.lr = cfg_.lr;
+  s.step = t_;
+  for (const auto& slot : slots_) {
+    s.m.insert(s.m.end(), slot.m.begin(), slot.m.end());
+    s.v.insert(s.v.end(), slot.v.begin(), slot.v.end());
+  }
+  return s;
+}
+
+void Adam::set_state(const AdamState& s) {
+  std::size_t n = 0;
+  for (const auto& slot : slots_) n += slot.m.size();
+  if (s.m.size() != n || s.v.size() != n || s.step < 0)
+    throw Error(Exit::usage, "adam: a state of {} / {} moments (step {}) does not fit this network's {} parameters",
+                s.m.size(), s.v.size(), s.step, n);
+  set_lr(s.lr);
+  t_ = s.step;
+  std::size_t at = 0;
+  for (auto& slot : slots_) {
+    std::copy(s.m.begin() + static_cast<std::ptrdiff_t>(at), s.m.begin() + static_cast<std::ptrdiff_t>(at + slot.m.size()), slot.m.begin());
+    std::copy(s.v.begin() + static_cast<std::ptrdiff_t>(at), s.v.begin() + static_cast<std::ptrdiff_t>(at + slot.v.size()), slot.v.begin());
+    at += slot.m.size();
+  }
+}
+
 void Adam::zero_grad() noexcept {
   for (auto& s : slots_) std::fill(s.grad.begin(), s.grad.end(), 0.0f);
 }

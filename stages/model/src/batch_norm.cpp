@@ -28,6 +28,12 @@ BatchNorm::BatchNorm(const BatchNormConfig& cfg) : cfg_(cfg) {
   reserve(1);
 }
 
+void BatchNorm::set_momentum(double momentum) {
+  if (!(momentum >= 0.0 && momentum <= 1.0))
+    throw Error(Exit::usage, "batch norm: momentum {} is outside [0, 1]", momentum);
+  cfg_.momentum = momentum;
+}
+
 void BatchNorm::reset() noexcept {
   for (std::size_t j = 0; j < cfg_.channels; ++j) {
     gamma_[j] = 1.0f;

@@ -110,6 +110,77 @@ double Network::backward(std::span<const int> gesture_labels, std::span<const in
   return loss;
 }
 
+void Network::backward_logits(std::span<const float> d_gesture, std::span<const float> d_domain) {
+  const std::size_t batch = outputs_.gesture_logits.dims.n;
+  if (last_mode_ != Mode::train || batch == 0)
+    throw Error(Exit::usage, "{}: backward needs a train-mode forward first", architecture());
+  if (d_gesture.size() != outputs_.gesture_logits.dims.numel() ||
+      (!d_domain.empty() && d_domain.size() != outputs_.domain_logits.dims.numel()))
+    throw Error(Exit::usage, "{}: backward got {} gesture and {} domain gradient values for a batch of {}",
+                architecture(), d_gesture.size(), d_domain.size(), batch);
+  d_gesture_.resize(outputs_.gesture_logits.dims);
+  d_domain_.resize(outputs_.domain_logits.dims);
+  std::copy(d_gesture.begin(), d_gesture.end(), d_gesture_.data());
+  if (d_domain.empty())
+    std::fill(d_domain_.data(), d_domain_.data() + d_domain_.dims().numel(), 0.0f);
+  else
+    std::copy(d_domain.begin(), d_domain.end(), d_domain_.data());
+  dinput_.resize({batch, 1, 1, input_numel_});
+  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), dinput_.data());
+}
+
+void Network::input_gradient_only(std::span<const float> d_gesture, std::span<const float> d_domain) {
+  // The layers always accumulate parameter gradients; keeping a copy and putting it back costs
+  // two passes over the parameters, far less than the backward itself. The views are built on
+  // the first call (refs() allocates), so later calls do not allocate.
+  if (grad_views_.empty()) {
+    std::size_t total = 0;
+    for (const auto& r : refs())
+      if (r.grad != nullptr) {
+        grad_views_.emplace_back(r.grad, r.numel());
+        total += r.numel();
+      }
+    grad_stash_.resize(total);
+  }
+  float* at = grad_stash_.data();
+  for (const auto& g : grad_views_) at = std::copy(g.begin(), g.end(), at);
+  backward_logits(d_gesture, d_domain);
+  at = grad_stash_.data();
+  for (const auto& g : grad_views_) {
+    std::copy(at, at + g.size(), g.begin());
+    at += g.size();
+  }
+}
+
+void Network::snapshot(Snapshot& out) const {
+  out.values.clear();
+  out.counters.clear();
+  for (const auto& r : refs()) {
+    if (r.f32 != nullptr) out.values.insert(out.values.end(), r.f32, r.f32 + r.numel());
+    if (r.i64 != nullptr) out.counters.insert(out.counters.end(), r.i64, r.i64 + r.numel());
+  }
+}
+
+void Network::restore(const Snapshot& s) {
+  std::size_t nf = 0, ni = 0;
+  const std::vector<TensorRef> all = refs();
+  for (const auto& r : all) (r.f32 != nullptr ? nf : ni) += r.numel();
+  if (nf != s.values.size() || ni != s.counters.size())
+    throw Error(Exit::usage, "{}: a snapshot of {} values and {} counters does not fit this network ({} and {})",
+                architecture(), s.values.size(), s.counters.size(), nf, ni);
+  std::size_t f = 0, i = 0;
+  for (const auto& r : all) {
+    if (r.f32 != nullptr) {
+      std::copy(s.values.data() + f, s.values.data() + f + r.numel(), r.f32);
+      f += r.numel();
+    } else {
+      std::copy(s.counters.data() + i, s.counters.data() + i + r.numel(), r.i64);
+      i += r.numel();
+    }
+  }
+  parameters_changed();
+}
+
 std::span<float> Network::gradient(const std::string& key) {
   const TensorRef r = ref(key);
   if (r.grad == nullptr) throw Error(Exit::usage, "{}: tensor '{}' is not a parameter, it has no gradient", architecture(), key);

@@ -51,6 +51,11 @@ void TsdDnn::initialise(std::uint64_t seed) {
   domain_.initialise(rng);
 }
 
+void TsdDnn::set_bn_momentum(double momentum) {
+  for (auto& b : blocks_) b.bn.set_momentum(momentum);
+  cfg_.bn_momentum = momentum;
+}
+
 void TsdDnn::set_dropout(float p) {
   for (auto& b : blocks_) b.drop.set_probability(p);
   cfg_.dropout = p;

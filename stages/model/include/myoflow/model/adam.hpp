@@ -29,6 +29,16 @@ struct AdamConfig {
   double eps = 1e-8;
 };
 
+/// Everything Adam carries from step to step: what a checkpoint keeps so that training resumes
+/// where it stopped (the reference's adaptation methods start from the Adam state, and the
+/// learning rate, of the model they adapt). m and v: every parameter's moments concatenated in
+/// Network::parameter_names() order.
+struct AdamState {
+  double lr = 0;
+  std::int64_t step = 0;
+  std::vector<float> m, v;
+};
+
 class Adam {
  public:
   /// Throws Error(usage) for lr <= 0, betas outside [0, 1) or eps < 0.
@@ -41,6 +51,10 @@ class Adam {
   /// One update of every parameter from its current gradient; then the network's cached
   /// weights are invalidated (Network::parameters_changed()).
   void step();
+  AdamState state() const;
+  /// Resumes from a state of an optimiser over the same network layout (lr included); throws
+  /// Error(usage) when the moment counts differ or lr <= 0.
+  void set_state(const AdamState& s);
   /// Network::zero_grad() without building names (no allocation).
   void zero_grad() noexcept;
 

@@ -49,6 +49,9 @@ class BatchNorm {
   explicit BatchNorm(const BatchNormConfig& cfg);
 
   const BatchNormConfig& config() const noexcept { return cfg_; }
+  /// Weight of the new batch statistic from now on (AdaBN over a whole set uses 1); throws
+  /// Error(usage) outside [0, 1].
+  void set_momentum(double momentum);
   void reserve(std::size_t max_rows);
   /// in.dims.c must be channels. Train mode with fewer than 2 rows throws Error(usage).
   ConstTensorView forward(ConstTensorView in, Mode mode);

@@ -84,12 +84,31 @@ class Network {
   /// head then gets zero gradients). Returns L and adds the parameter gradients (see above).
   /// Throws Error(usage) after an eval forward or for a label count or value out of range.
   double backward(std::span<const int> gesture_labels, std::span<const int> domain_labels, double domain_weight);
+  /// Back-propagates given loss gradients through the last (train-mode) forward: d_gesture is
+  /// dL/d gesture logits (batch x n_classes()), d_domain dL/d domain logits (batch x 2, or empty
+  /// for none), both row-major. The losses of losses.hpp write such gradients; summing several
+  /// of them into one buffer back-propagates their sum. Adds the parameter gradients and sets
+  /// input_gradient(). Throws Error(usage) after an eval forward or for a wrong size.
+  void backward_logits(std::span<const float> d_gesture, std::span<const float> d_domain);
+  /// The same, but only input_gradient() changes: the parameter gradients are left as they
+  /// were (VAT's dD/dx, which must not train the network).
+  void input_gradient_only(std::span<const float> d_gesture, std::span<const float> d_domain);
   /// dL/d input of the last backward, (batch, input_size()) in the input's (PyTorch) layout.
   ConstTensorView input_gradient() const noexcept { return dinput_.view(); }
   /// The gradient buffer of a parameter. Throws Error(usage) for an unknown key or a buffer.
   std::span<float> gradient(const std::string& key);
   /// Sets every parameter gradient to 0.
   void zero_grad();
+
+  /// Every float tensor (parameters and running statistics) and integer buffer, in state_dict
+  /// order: what a training loop keeps of its best epoch. restore() needs a snapshot of this
+  /// network (or one of the same architecture and sizes) and throws Error(usage) otherwise.
+  struct Snapshot {
+    std::vector<float> values;
+    std::vector<std::int64_t> counters;
+  };
+  void snapshot(Snapshot& out) const;
+  void restore(const Snapshot& s);
 
   // ---- named tensors (state_dict keys, PyTorch shapes; named_tensor.hpp) ----
   /// Every key, parameters and buffers, in state_dict order.
@@ -128,6 +147,11 @@ class Network {
   virtual void initialise(std::uint64_t seed) = 0;
   /// Drop probability of every dropout layer (0 makes train mode deterministic).
   virtual void set_dropout(float p) = 0;
+  virtual float dropout() const noexcept = 0;
+  /// Batch-norm momentum of every layer (PyTorch convention, batch_norm.hpp); 1 makes the running
+  /// statistics those of the next train-mode batch exactly (AdaBN over a whole set).
+  virtual void set_bn_momentum(double momentum) = 0;
+  virtual double bn_momentum() const noexcept = 0;
 
  protected:
   Network() = default;
@@ -154,6 +178,8 @@ class Network {
   Tensor d_gesture_;      // (batch, n_classes) dL/d gesture logits
   Tensor d_domain_;       // (batch, 2) dL/d domain logits
   Tensor dinput_;         // (batch, input_size())
+  std::vector<float> grad_stash_;               // input_gradient_only(): the gradients it keeps
+  std::vector<std::span<float>> grad_views_;    // every parameter's gradient buffer
   std::size_t input_numel_ = 0;  // input_size(), cached by reserve()
   std::size_t reserved_ = 0;
 };

@@ -52,6 +52,9 @@ class TsdDnn final : public Network {
   std::vector<float> effective_weight(const std::string& layer) override;
   void initialise(std::uint64_t seed) override;
   void set_dropout(float p) override;
+  float dropout() const noexcept override { return cfg_.dropout; }
+  void set_bn_momentum(double momentum) override;
+  double bn_momentum() const noexcept override { return cfg_.bn_momentum; }
 
  protected:
   void collect(std::vector<TensorRef>& out) override;

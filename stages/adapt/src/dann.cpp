@@ -1,0 +1,64 @@
+// DANN (Ganin et al. 2016) as SCADANN's step 1 and as a baseline.
+#include "loop.hpp"
+#include "myoflow/adapt/methods.hpp"
+
+namespace myoflow::adapt {
+
+FitResult dann(model::Network& net, const Dataset& source, const Examples& target, const DannConfig& cfg) {
+  check(source, net.n_classes(), "dann source");
+  check(target, "dann target");
+  const model::IndexSplit split = model::split_indices(source.size(), cfg.fit.validation_fraction, cfg.fit.seed);
+  const Dataset train = select(source, split.train), val = select(source, split.validation);
+  detail::need_windows(train, "dann source");
+  detail::need_windows(target, "dann target");
+  model::Adam adam = detail::make_adam(net, cfg.fit, cfg.fit.batch);
+  detail::Batches src(train, &train.y, cfg.fit.batch), tgt(target, nullptr, cfg.fit.batch);
+  detail::LossGrads grads;
+  grads.reserve(cfg.fit.batch, net.n_classes());
+  const std::size_t k = net.n_classes();
+  const double w = cfg.domain_weight;
+  detail::Epoch epoch;
+  epoch.train = [&](std::mt19937_64& rng) {
+    src.shuffle(rng);
+    tgt.shuffle(rng);
+    const std::size_t steps = std::min(src.count(), tgt.count());
+    double total = 0;
+    for (std::size_t b = 0; b < steps; ++b) {
+      src.gather(b);
+      tgt.gather(b);
+      adam.zero_grad();
+      // Source and target are separate passes, so each batch is normalised with its own
+      // statistics (what the reference's passes do, too).
+      const model::Outputs& os = net.forward(src.x(), src.size(), model::Mode::train);
+      grads.reset(src.size(), k);
+      double loss = 0;
+      if (cfg.reference_steps) {
+        // The authors': 0.5 CE + w CE_d(0), step; then 0.25 w CE_d(1) on top of the source
+        // gradient, which is not zeroed, step again (notes section 6).
+        loss += grads.add_gesture_ce(os, src.y(), 0.5) + grads.add_domain_ce(os, 0, w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+        const model::Outputs& ot = net.forward(tgt.x(), tgt.size(), model::Mode::train);
+        grads.reset(tgt.size(), k);
+        loss += grads.add_domain_ce(ot, 1, 0.25 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+      } else {
+        // L = CE(gesture, source) + w * (CE_d(source, 0) + CE_d(target, 1)) / 2, one step.
+        loss += grads.add_gesture_ce(os, src.y(), 1.0) + grads.add_domain_ce(os, 0, 0.5 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        const model::Outputs& ot = net.forward(tgt.x(), tgt.size(), model::Mode::train);
+        grads.reset(tgt.size(), k);
+        loss += grads.add_domain_ce(ot, 1, 0.5 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+      }
+      total += loss;
+    }
+    return total / static_cast<double>(std::max<std::size_t>(steps, 1));
+  };
+  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : train); };
+  return detail::run_epochs(net, adam, cfg.fit, "dann", epoch);
+}
+
+}  // namespace myoflow::adapt

@@ -1,0 +1,122 @@
+// Methods that train on pseudo-labels: MV (multiple votes) and SCADANN.
+#include <algorithm>
+
+#include "loop.hpp"
+#include "myoflow/adapt/methods.hpp"
+#include "myoflow/relabel/multiple_vote.hpp"
+#include "myoflow/runtime/log.hpp"
+
+namespace myoflow::adapt {
+
+namespace {
+std::vector<std::size_t> offsets_for(const Examples& e, Scope scope) {
+  if (scope == Scope::recording) return recording_offsets(e);
+  return {0, e.size()};
+}
+}  // namespace
+
+std::vector<std::int32_t> stability_pseudo_labels(model::Network& net, const Examples& target,
+                                                  const relabel::StabilityConfig& cfg, Scope scope) {
+  const std::vector<float> p = detail::probabilities(net, target);
+  const std::vector<std::size_t> offsets = offsets_for(target, scope);
+  return relabel::stability_labels(p.data(), target.size(), net.n_classes(), offsets, cfg);
+}
+
+FitResult mv(model::Network& net, const Dataset& source, const Examples& target, const MvConfig& cfg,
+             std::vector<std::int32_t>* labels) {
+  check(source, net.n_classes(), "mv source");
+  check(target, "mv target");
+  const std::vector<float> p = detail::probabilities(net, target);
+  const std::vector<std::size_t> offsets = offsets_for(target, cfg.scope);
+  const std::vector<std::int32_t> votes =
+      relabel::multiple_vote_labels(p.data(), target.size(), net.n_classes(), offsets, cfg.half_window);
+  if (labels != nullptr) *labels = votes;
+  FitConfig fit = cfg.fit;
+  if (fit.progress) {
+    const ProgressFn inner = fit.progress;
+    fit.progress = [inner](const Progress& pr) {
+      Progress q = pr;
+      q.phase = "mv";
+      inner(q);
+    };
+  }
+  return train_supervised(net, concat(source, kept(target, votes)), fit);
+}
+
+ScadannResult scadann(model::Network& net, const Dataset& source, const Examples& target,
+                      const std::vector<Dataset>& replay, const ScadannConfig& cfg) {
+  ScadannResult r;
+  // Step 1: DANN on (labelled source, unlabelled target).
+  r.dann = dann(net, source, target, cfg.dann);
+  // Step 2: the adapted model labels the target; the heuristic keeps the stable stretches.
+  r.pseudo_labels = stability_pseudo_labels(net, target, cfg.heuristic, cfg.scope);
+  r.pseudo_labelled = kept(target, r.pseudo_labels);
+  if (r.pseudo_labelled.size() < 4) {
+    log::warn("scadann: the heuristic kept {} of {} target windows; step 3 needs more, the DANN model is kept",
+              r.pseudo_labelled.size(), target.size());
+    return r;
+  }
+  // Step 3: DANN continued, with pseudo-labels as the target's gesture labels; early stopping
+  // on a held-out part of the pseudo-labels.
+  Dataset src = source;
+  for (const auto& d : replay) {
+    check(d, net.n_classes(), "scadann replay session");
+    src = concat(src, d);
+  }
+  const model::IndexSplit split =
+      model::split_indices(r.pseudo_labelled.size(), cfg.fit.validation_fraction, cfg.fit.seed);
+  const Dataset tgt_train = select(r.pseudo_labelled, split.train), val = select(r.pseudo_labelled, split.validation);
+  detail::need_windows(tgt_train, "scadann pseudo-labelled target");
+  // From DANN_j with its optimiser, as the reference (notes section 11).
+  FitConfig fit = cfg.fit;
+  if (!fit.resume && r.dann.best_epoch >= 0) fit.resume = std::make_shared<model::AdamState>(r.dann.optimizer);
+  model::Adam adam = detail::make_adam(net, fit, fit.batch);
+  detail::Batches sb(src, &src.y, cfg.fit.batch), tb(tgt_train, &tgt_train.y, cfg.fit.batch);
+  const std::size_t k = net.n_classes();
+  detail::LossGrads grads;
+  grads.reserve(std::max(sb.batch_size(0), tb.batch_size(0)), k);
+  const double w = cfg.domain_weight;
+  detail::Epoch epoch;
+  epoch.train = [&](std::mt19937_64& rng) {
+    sb.shuffle(rng);
+    tb.shuffle(rng);
+    const std::size_t steps = std::min(sb.count(), tb.count());
+    double total = 0;
+    for (std::size_t b = 0; b < steps; ++b) {
+      sb.gather(b);
+      tb.gather(b);
+      adam.zero_grad();
+      const model::Outputs& os = net.forward(sb.x(), sb.size(), model::Mode::train);
+      grads.reset(sb.size(), k);
+      double loss = 0;
+      if (cfg.reference_steps) {
+        // The authors': 0.5 CE + w CE_d(0), step; 0.5 CE(pseudo) + 0.5 w CE_d(1) on top of the
+        // source gradient (not zeroed), step (notes section 11).
+        loss += grads.add_gesture_ce(os, sb.y(), 0.5) + grads.add_domain_ce(os, 0, w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+        const model::Outputs& ot = net.forward(tb.x(), tb.size(), model::Mode::train);
+        grads.reset(tb.size(), k);
+        loss += grads.add_gesture_ce(ot, tb.y(), 0.5) + grads.add_domain_ce(ot, 1, 0.5 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+      } else {
+        // L = (CE(source) + CE(target, pseudo)) / 2 + w * (CE_d(source) + CE_d(target)) / 2.
+        loss += grads.add_gesture_ce(os, sb.y(), 0.5) + grads.add_domain_ce(os, 0, 0.5 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        const model::Outputs& ot = net.forward(tb.x(), tb.size(), model::Mode::train);
+        grads.reset(tb.size(), k);
+        loss += grads.add_gesture_ce(ot, tb.y(), 0.5) + grads.add_domain_ce(ot, 1, 0.5 * w);
+        net.backward_logits(grads.gesture(), grads.domain());
+        adam.step();
+      }
+      total += loss;
+    }
+    return total / static_cast<double>(std::max<std::size_t>(steps, 1));
+  };
+  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : tgt_train); };
+  r.step3 = detail::run_epochs(net, adam, fit, "scadann step 3", epoch);
+  return r;
+}
+
+}  // namespace myoflow::adapt

@@ -1,0 +1,9 @@
+# myoflow::relabel — pseudo-labels from a classifier's softmax sequence: the SCADANN stability
+# heuristic and the multiple-vote baseline. Used by `myoflow adapt`, `myoflow relabel` and the
+# online relabel stage.
+file(GLOB MYOFLOW_RELABEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(myoflow_relabel ${MYOFLOW_RELABEL_SOURCES})
+add_library(myoflow::relabel ALIAS myoflow_relabel)
+target_include_directories(myoflow_relabel PUBLIC include)
+target_link_libraries(myoflow_relabel PUBLIC myoflow::runtime)
+myoflow_warnings(myoflow_relabel)

@@ -1,0 +1,106 @@
+#include "data.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+#include <set>
+
+#include "commands.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/npy.hpp"
+
+namespace myoflow::tool {
+
+namespace {
+void from_folder(const DataSpec& spec, LoadedData& out, std::vector<float>& x) {
+  const std::string dir = spec.source;
+  const auto values = runtime::read_npy(dir + "/" + spec.features + ".npy");
+  const auto labels = runtime::read_npy(dir + "/labels.npy");
+  const auto windows = runtime::read_npy(dir + "/windows.npy");
+  const std::size_t n = values.shape.empty() ? 0 : values.shape[0];
+  if (labels.size() != n || windows.size() != 4 * n)
+    throw Error(Exit::data, "{}: {} windows of {}, but {} labels and {} window rows", dir, n, spec.features,
+                labels.size(), windows.size() / 4);
+  out.shape.assign(values.shape.begin() + 1, values.shape.end());
+  x.assign(values.values.begin(), values.values.end());
+  for (std::size_t i = 0; i < n; ++i) {
+    out.labels.push_back(static_cast<std::int32_t>(labels.values[i]));
+    out.data.recording.push_back(static_cast<std::int32_t>(windows.values[4 * i + 1]));
+  }
+  out.description = dir;
+}
+}  // namespace
+
+LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes) {
+  LoadedData out;
+  std::vector<float> x;
+  if (std::filesystem::is_directory(spec.source)) {
+    from_folder(spec, out, x);
+  } else {
+    ExtractOptions o;
+    o.source = spec.source;
+    o.sets = {spec.features};
+    o.options = spec.options;
+    o.filter = spec.filter;
+    o.window_ms = spec.window_ms;
+    o.hop_ms = spec.hop_ms;
+    Extracted e = extract(o);
+    out.shape = e.shapes.at(0);
+    x = std::move(e.values.at(0));
+    out.labels = std::move(e.labels);
+    for (std::size_t i = 0; i < out.labels.size(); ++i) out.data.recording.push_back(e.windows[4 * i + 1]);
+    out.n_channels = e.n_channels;
+    out.sample_rate_hz = e.sample_rate_hz;
+    out.description = e.description;
+  }
+  out.data.example_size = 1;
+  for (auto d : out.shape) out.data.example_size *= d;
+  out.data.x = std::move(x);
+  std::vector<std::int32_t> ids = classes;
+  if (ids.empty()) {
+    const std::set<std::int32_t> found(out.labels.begin(), out.labels.end());
+    for (auto v : found)
+      if (v >= 0) ids.push_back(v);
+  }
+  out.data.y.resize(out.labels.size());
+  for (std::size_t i = 0; i < out.labels.size(); ++i) {
+    const auto it = std::find(ids.begin(), ids.end(), out.labels[i]);
+    out.data.y[i] = out.labels[i] >= 0 && it != ids.end() ? static_cast<std::int32_t>(it - ids.begin()) : -1;
+  }
+  adapt::check(static_cast<const adapt::Examples&>(out.data), spec.source.c_str());
+  return out;
+}
+
+DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source) {
+  DataSpec s;
+  s.source = source;
+  s.features = meta.feature_set;
+  for (const auto& [k, v] : meta.feature_params) s.options.push_back(meta.feature_set + "." + k + "=" + v);
+  s.filter = meta.filter_mode;
+  s.window_ms = meta.window_ms;
+  s.hop_ms = meta.hop_ms;
+  return s;
+}
+
+std::vector<std::int32_t> classes_of(const model::ModelMeta& meta) {
+  std::vector<std::int32_t> ids;
+  for (const auto& name : meta.class_names) {
+    std::int32_t v = 0;
+    const auto [p, ec] = std::from_chars(name.data(), name.data() + name.size(), v);
+    if (ec != std::errc() || p != name.data() + name.size()) {
+      ids.clear();
+      for (std::size_t i = 0; i < meta.class_names.size(); ++i) ids.push_back(static_cast<std::int32_t>(i));
+      return ids;
+    }
+    ids.push_back(v);
+  }
+  return ids;
+}
+
+adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what) {
+  adapt::Dataset out = adapt::kept(d, d.y);
+  if (out.size() == 0) throw Error(Exit::data, "{}: no window has a label that is one of the classes", what);
+  return out;
+}
+
+}  // namespace myoflow::tool

@@ -1,0 +1,45 @@
+#pragma once
+// Training data for `myoflow train|adapt|evaluate`: windows from a source URI run through the
+// same ingest -> filter -> features path as `myoflow extract` (so a model sees online what it
+// was trained on), or read back from a folder that `myoflow extract` wrote.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "myoflow/adapt/dataset.hpp"
+#include "myoflow/model/model_file.hpp"
+
+namespace myoflow::tool {
+
+struct DataSpec {
+  std::string source;                 // a source URI, or a folder written by `myoflow extract`
+  std::string features = "tsd";       // the feature set (one)
+  std::vector<std::string> options;   // <set>.<key>=<value>
+  std::string filter = "streaming";   // streaming | reference | none
+  double window_ms = 150, hop_ms = 50;
+};
+
+struct LoadedData {
+  adapt::Dataset data;                // y: class index per window, -1 where unknown or not a class
+  std::vector<std::int32_t> labels;   // the source's own label per window (gesture id, -1 unknown)
+  std::vector<std::size_t> shape;     // one window's shape
+  std::uint32_t n_channels = 0;
+  double sample_rate_hz = 0;
+  std::string description;
+};
+
+/// classes: the gesture ids that are classes, in class order (data.y = position); empty = every
+/// id found, ascending.
+LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes = {});
+
+/// The DataSpec a model file describes (feature set, filter, window), for `source`.
+DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source);
+/// The gesture ids of a model's classes: its class names when they are all integers, else 0..K-1.
+std::vector<std::int32_t> classes_of(const model::ModelMeta& meta);
+
+/// Windows of `d` whose y >= 0 (the labelled ones), for training; throws Error(data) naming
+/// `what` if none is.
+adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what);
+
+}  // namespace myoflow::tool
