@@ -8,7 +8,7 @@ add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS})
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
                       myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline)
 # The pipeline tests ask the stage executables to describe themselves.
-add_dependencies(myoflow_unit_tests myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink)
+add_dependencies(myoflow_unit_tests myoflow myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink)
 # Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.
 target_compile_definitions(myoflow_unit_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow_unit_tests)
