@@ -11,3 +11,8 @@ add_executable(myoflow-bench-inference inference/inference_bench.cpp)
 target_link_libraries(myoflow-bench-inference PRIVATE myoflow::model myoflow::runtime)
 target_compile_definitions(myoflow-bench-inference PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow-bench-inference)
+
+add_executable(myoflow-bench-adapt adapt/adapt_bench.cpp)
+target_link_libraries(myoflow-bench-adapt PRIVATE myoflow::adapt myoflow::runtime)
+target_compile_definitions(myoflow-bench-adapt PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+myoflow_warnings(myoflow-bench-adapt)

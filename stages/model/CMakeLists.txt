@@ -10,3 +10,5 @@ myoflow_warnings(myoflow_model)
 # (src/gemm.hpp); it includes no Eigen or standard-library templates, so nothing compiled for
 # AVX2 can be merged into the code the rest of the project runs.
 set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+# Adam's element loop vectorises only when sqrt need not set errno.
+set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")

@@ -56,21 +56,27 @@ ScadannResult scadann(model::Network& net, const Dataset& source, const Examples
               r.pseudo_labelled.size(), target.size());
     return r;
   }
-  // Step 3: DANN continued, with pseudo-labels as the target's gesture labels; early stopping
-  // on a held-out part of the pseudo-labels.
+  // Step 3 from DANN_j with its optimiser, as the reference (notes section 11).
+  ScadannConfig c = cfg;
+  if (!c.fit.resume && r.dann.best_epoch >= 0) c.fit.resume = std::make_shared<model::AdamState>(r.dann.optimizer);
+  r.step3 = scadann_step3(net, source, r.pseudo_labelled, replay, c);
+  return r;
+}
+
+FitResult scadann_step3(model::Network& net, const Dataset& source, const Dataset& pseudo_labelled,
+                        const std::vector<Dataset>& replay, const ScadannConfig& cfg) {
+  check(pseudo_labelled, net.n_classes(), "scadann pseudo-labelled target");
+  // DANN continued, with pseudo-labels as the target's gesture labels; early stopping on a
+  // held-out part of the pseudo-labels.
   Dataset src = source;
   for (const auto& d : replay) {
     check(d, net.n_classes(), "scadann replay session");
     src = concat(src, d);
   }
-  const model::IndexSplit split =
-      model::split_indices(r.pseudo_labelled.size(), cfg.fit.validation_fraction, cfg.fit.seed);
-  const Dataset tgt_train = select(r.pseudo_labelled, split.train), val = select(r.pseudo_labelled, split.validation);
+  const model::IndexSplit split = model::split_indices(pseudo_labelled.size(), cfg.fit.validation_fraction, cfg.fit.seed);
+  const Dataset tgt_train = select(pseudo_labelled, split.train), val = select(pseudo_labelled, split.validation);
   detail::need_windows(tgt_train, "scadann pseudo-labelled target");
-  // From DANN_j with its optimiser, as the reference (notes section 11).
-  FitConfig fit = cfg.fit;
-  if (!fit.resume && r.dann.best_epoch >= 0) fit.resume = std::make_shared<model::AdamState>(r.dann.optimizer);
-  model::Adam adam = detail::make_adam(net, fit, fit.batch);
+  model::Adam adam = detail::make_adam(net, cfg.fit, cfg.fit.batch);
   detail::Batches sb(src, &src.y, cfg.fit.batch), tb(tgt_train, &tgt_train.y, cfg.fit.batch);
   const std::size_t k = net.n_classes();
   detail::LossGrads grads;
@@ -115,8 +121,7 @@ ScadannResult scadann(model::Network& net, const Dataset& source, const Examples
     return total / static_cast<double>(std::max<std::size_t>(steps, 1));
   };
   epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : tgt_train); };
-  r.step3 = detail::run_epochs(net, adam, fit, "scadann step 3", epoch);
-  return r;
+  return detail::run_epochs(net, adam, cfg.fit, "scadann step 3", epoch);
 }
 
 }  // namespace myoflow::adapt

@@ -36,19 +36,23 @@ void Adam::set_lr(double lr) {
 
 void Adam::step() {
   ++t_;
-  const double b1 = cfg_.beta1, b2 = cfg_.beta2, t = static_cast<double>(t_);
-  const double step_size = cfg_.lr / (1.0 - std::pow(b1, t));
-  const double sqrt_bc2 = std::sqrt(1.0 - std::pow(b2, t));
+  // Float32 element arithmetic, as torch.optim.Adam on float32 tensors; the bias corrections in
+  // double. The loop vectorises (adam.cpp is built with -fno-math-errno).
+  const double t = static_cast<double>(t_);
+  const auto b1 = static_cast<float>(cfg_.beta1), b2 = static_cast<float>(cfg_.beta2);
+  const auto step_size = static_cast<float>(cfg_.lr / (1.0 - std::pow(cfg_.beta1, t)));
+  const auto inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(1.0 - std::pow(cfg_.beta2, t)));
+  const auto eps = static_cast<float>(cfg_.eps);
   for (auto& s : slots_) {
     const std::size_t n = s.param.size();
+    float* __restrict p = s.param.data();
+    float* __restrict m = s.m.data();
+    float* __restrict v = s.v.data();
+    const float* __restrict g = s.grad.data();
     for (std::size_t i = 0; i < n; ++i) {
-      const double g = static_cast<double>(s.grad[i]);
-      const double m = b1 * static_cast<double>(s.m[i]) + (1.0 - b1) * g;
-      const double v = b2 * static_cast<double>(s.v[i]) + (1.0 - b2) * g * g;
-      s.m[i] = static_cast<float>(m);
-      s.v[i] = static_cast<float>(v);
-      const double denom = std::sqrt(v) / sqrt_bc2 + cfg_.eps;
-      s.param[i] = static_cast<float>(static_cast<double>(s.param[i]) - step_size * m / denom);
+      m[i] = b1 * m[i] + (1.0f - b1) * g[i];
+      v[i] = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
+      p[i] -= step_size * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + eps);
     }
   }
   net_->parameters_changed();

@@ -28,7 +28,7 @@ Conv2d::Conv2d(const Conv2dConfig& cfg, std::size_t in_h, std::size_t in_w) : cf
   packed_.assign(fan_in_ * cfg.out_channels, 0.0f);
   weight_grad_.assign(cfg.weight_norm ? 0 : weight_.size(), 0.0f);
   bias_grad_.assign(bias_.size(), 0.0f);
-  gwc_.assign(weight_.size(), 0.0);
+  gwc_.assign(weight_.size(), 0.0f);
   gw_.assign(weight_.size(), 0.0);
   wcol_.assign(weight_.size(), 0.0f);
   reserve(1);
@@ -40,6 +40,7 @@ void Conv2d::reserve(std::size_t max_batch) {
   out_.reserve(rows * cfg_.out_channels);
   if (!whole_input_) dcol_.reserve(rows * fan_in_);
   dx_.reserve(max_batch * in_h_ * in_w_ * cfg_.in_channels);
+  dyt_.reserve(rows * cfg_.out_channels);
 }
 
 void Conv2d::prepare() {
@@ -90,24 +91,18 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   const std::size_t rows = n * out_h_ * out_w_;
   const float* col = whole_input_ ? in.data : col_.data();
 
-  // dW in im2col order, then permuted to PyTorch's (out, in, kh, kw).
-  std::fill(gwc_.begin(), gwc_.end(), 0.0);
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* a = col + r * fan_in_;
-    const float* d = dy.data + r * out;
-    for (std::size_t o = 0; o < out; ++o) {
-      const double dr = static_cast<double>(d[o]);
-      if (dr == 0.0) continue;
-      double* g = gwc_.data() + o * fan_in_;
-      for (std::size_t j = 0; j < fan_in_; ++j) g[j] += dr * static_cast<double>(a[j]);
-    }
-  }
+  // dW = dY^T col in im2col order (one float GEMM), then permuted to PyTorch's (out, in, kh, kw).
+  // The layers' GEMM kernel (gemm.hpp) on dY^T [out][rows] x col [rows][fan_in].
+  dyt_.resize(rows * out);
+  MatrixMap(dyt_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(rows)) =
+      ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(out)).transpose();
+  detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, col, fan_in_, nullptr, gwc_.data(), fan_in_);
   for (std::size_t o = 0; o < out; ++o)
     for (std::size_t c = 0; c < cin; ++c)
       for (std::size_t u = 0; u < kh; ++u)
         for (std::size_t t = 0; t < kw; ++t) {
           const std::size_t pt = ((o * cin + c) * kh + u) * kw + t, ic = o * fan_in_ + (u * kw + t) * cin + c;
-          gw_[pt] = gwc_[ic];
+          gw_[pt] = static_cast<double>(gwc_[ic]);
           wcol_[ic] = weight_[pt];
         }
   if (cfg_.weight_norm) {
@@ -129,16 +124,7 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
     dcol_.resize({rows, 1, 1, fan_in_});
     dcol = dcol_.data();
   }
-  for (std::size_t r = 0; r < rows; ++r) {
-    float* dc = dcol + r * fan_in_;
-    const float* d = dy.data + r * out;
-    std::fill(dc, dc + fan_in_, 0.0f);
-    for (std::size_t o = 0; o < out; ++o) {
-      const float dr = d[o];
-      const float* w = wcol_.data() + o * fan_in_;
-      for (std::size_t j = 0; j < fan_in_; ++j) dc[j] += dr * w[j];
-    }
-  }
+  detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dcol, fan_in_);
   if (whole_input_) return dx_.view();
 
   // col2im: every im2col row adds its kernel rows back to the input positions they came from.

@@ -1,5 +1,8 @@
 #include "myoflow/model/dropout.hpp"
 
+#include <cmath>
+#include <cstdint>
+
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::model {
@@ -16,13 +19,14 @@ ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
     mask_.clear();
     return in;
   }
-  const double p = static_cast<double>(cfg_.p);
+  // (draw >> 11) * 2^-53 >= p, as an integer comparison (exact: both sides scaled by 2^53).
+  const auto threshold = static_cast<std::uint64_t>(std::ceil(static_cast<double>(cfg_.p) * 0x1.0p53));
   const float keep = cfg_.p >= 1.0f ? 0.0f : 1.0f / (1.0f - cfg_.p);
   const std::size_t c = in.dims.c;
   const std::size_t spatial = in.dims.h * in.dims.w;
   const std::size_t decisions = cfg_.channel_wise ? in.dims.n * c : in.dims.numel();
   mask_.resize(decisions);
-  for (auto& m : mask_) m = static_cast<double>(rng_() >> 11) * 0x1.0p-53 >= p ? keep : 0.0f;
+  for (auto& m : mask_) m = (rng_() >> 11) >= threshold ? keep : 0.0f;
 
   out_.resize(in.dims);
   float* y = out_.data();

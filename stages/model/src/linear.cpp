@@ -19,11 +19,13 @@ Linear::Linear(const LinearConfig& cfg) : cfg_(cfg) {
   weight_grad_.assign(cfg.weight_norm ? 0 : weight_.size(), 0.0f);
   bias_grad_.assign(bias_.size(), 0.0f);
   gw_.assign(weight_.size(), 0.0);
+  gwf_.assign(weight_.size(), 0.0f);
   reserve(1);
 }
 
 void Linear::reserve(std::size_t max_rows) {
   out_.reserve(max_rows * cfg_.out_features);
+  dyt_.reserve(max_rows * cfg_.out_features);
   dx_.reserve(max_rows * cfg_.in_features);
 }
 
@@ -47,17 +49,12 @@ ConstTensorView Linear::forward(ConstTensorView in, Mode mode) {
 ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
   assert(in.dims.c == cfg_.in_features && dy.dims.c == cfg_.out_features && in.dims.rows() == dy.dims.rows());
   const std::size_t rows = in.dims.rows(), nin = cfg_.in_features, nout = cfg_.out_features;
-  std::fill(gw_.begin(), gw_.end(), 0.0);
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* x = in.data + r * nin;
-    const float* d = dy.data + r * nout;
-    for (std::size_t o = 0; o < nout; ++o) {
-      const double dr = static_cast<double>(d[o]);
-      if (dr == 0.0) continue;
-      double* g = gw_.data() + o * nin;
-      for (std::size_t i = 0; i < nin; ++i) g[i] += dr * static_cast<double>(x[i]);
-    }
-  }
+  // dW = dY^T X and dX = dY W on gemm.hpp's kernel; dW widened to double for weight norm.
+  dyt_.resize(rows * nout);
+  MatrixMap(dyt_.data(), static_cast<Eigen::Index>(nout), static_cast<Eigen::Index>(rows)) =
+      ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(nout)).transpose();
+  detail::gemm()(nout, nin, rows, dyt_.data(), rows, in.data, nin, nullptr, gwf_.data(), nin);
+  for (std::size_t i = 0; i < gw_.size(); ++i) gw_[i] = static_cast<double>(gwf_[i]);
   if (cfg_.weight_norm) {
     wn_.backward(gw_.data());
   } else {
@@ -70,16 +67,7 @@ ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
       bias_grad_[o] += static_cast<float>(s);
     }
   dx_.resize(in.dims);
-  for (std::size_t r = 0; r < rows; ++r) {
-    float* dx = dx_.data() + r * nin;
-    const float* d = dy.data + r * nout;
-    std::fill(dx, dx + nin, 0.0f);
-    for (std::size_t o = 0; o < nout; ++o) {
-      const float dr = d[o];
-      const float* w = weight_.data() + o * nin;
-      for (std::size_t i = 0; i < nin; ++i) dx[i] += dr * w[i];
-    }
-  }
+  detail::gemm()(rows, nin, nout, dy.data, nout, weight_.data(), nin, nullptr, dx_.data(), nin);
   return dx_.view();
 }
 

@@ -123,6 +123,11 @@ struct ScadannResult {
 ScadannResult scadann(model::Network& net, const Dataset& source, const Examples& target,
                       const std::vector<Dataset>& replay = {}, const ScadannConfig& cfg = {});
 
+/// Step 3 alone, on pseudo-labelled target windows (what scadann() runs after steps 1 and 2;
+/// cfg.fit.resume is the optimiser to continue, scadann() passes DANN's).
+FitResult scadann_step3(model::Network& net, const Dataset& source, const Dataset& pseudo_labelled,
+                        const std::vector<Dataset>& replay, const ScadannConfig& cfg);
+
 /// Pseudo-labels of a session from a model (eval mode): the heuristic, per scope.
 std::vector<std::int32_t> stability_pseudo_labels(model::Network& net, const Examples& target,
                                                   const relabel::StabilityConfig& cfg, Scope scope);

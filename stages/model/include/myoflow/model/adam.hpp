@@ -7,8 +7,8 @@
 //   p -= (lr / (1 - beta1^t)) * m / (sqrt(v) / sqrt(1 - beta2^t) + eps)
 //
 // g is the network's gradient buffer of that parameter (Network::gradient), m and v start at 0
-// (a fresh optimiser). Defaults are the reference's: betas (0.5, 0.999), eps 1e-8. The update
-// is computed in double per element, the moments are stored in float32 (as PyTorch's float32).
+// (a fresh optimiser). Defaults are the reference's: betas (0.5, 0.999), eps 1e-8. Elements
+// are updated in float32 (as PyTorch on float32 tensors), the bias corrections in double.
 //
 // The optimiser keeps views of the network's parameter and gradient buffers: the network must
 // outlive it and must not be moved. step() does not allocate. Not thread-safe.

@@ -14,7 +14,7 @@
 // whole input (a 1x1 output) the input already is the im2col matrix and is used as it is.
 //
 // Backward: col() is the im2col matrix of the last forward; backward(X, dY) adds dW = dY^T col
-// (in double, through weight_norm.hpp's rule under weight norm) and db = sum of dY to the
+// (gemm.hpp's kernel, then weight_norm.hpp's rule in double under weight norm) and db = sum of dY to the
 // gradient buffers, and returns dX = col2im(dY W) (W the effective weight of the last forward).
 //
 // Allocation: forward() allocates only for a batch larger than any reserved or seen before.
@@ -87,7 +87,9 @@ class Conv2d {
   Tensor out_;                 // NHWC (n, oh, ow, out)
   std::vector<float> weight_grad_;  // (out, in, kh, kw) without weight norm
   std::vector<float> bias_grad_;    // (out)
-  std::vector<double> gwc_, gw_;    // backward scratch: dL/dW [out][fan_in], im2col order / PyTorch order
+  std::vector<float> gwc_;          // backward scratch: dL/dW [out][fan_in], im2col order
+  std::vector<double> gw_;          // the same in PyTorch order
+  std::vector<float> dyt_;          // dL/dY transposed, [out][n*oh*ow]
   std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order
   Tensor dcol_;                     // [n*oh*ow][fan_in]
   Tensor dx_;                       // NHWC input dims

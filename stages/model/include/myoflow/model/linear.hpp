@@ -10,8 +10,8 @@
 // gives bit-identical rows to single examples.
 //
 // Backward: the network keeps each layer's input (the previous layer's output buffer);
-// backward(X, dY) adds dW = dY^T X (through weight_norm.hpp's rule under weight norm) and
-// db = sum of dY to the gradient buffers (accumulated in double per call), and returns
+// backward(X, dY) adds dW = dY^T X (gemm.hpp; weight_norm.hpp's rule in double under weight
+// norm) and db = sum of dY to the gradient buffers (sums in double), and returns
 // dX = dY W with the effective weight of the last forward.
 //
 // Allocation: forward() allocates only for a batch larger than any reserved or seen before.
@@ -70,6 +70,8 @@ class Linear {
   std::vector<float> weight_grad_;  // (out, in) without weight norm
   std::vector<float> bias_grad_;    // (out)
   std::vector<double> gw_;          // (out, in) backward scratch: dL/d effective weight
+  std::vector<float> gwf_;          // the same from the float GEMM
+  std::vector<float> dyt_;          // dL/dY transposed, (out, rows)
   Tensor dx_;                       // (rows, in)
   bool stale_ = true;
 };

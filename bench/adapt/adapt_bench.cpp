@@ -1,0 +1,176 @@
+// One SCADANN adaptation of one session, timed, for the TSD DNN and the ConvNet, side by side in
+// one run with the same computation in PyTorch (bench/adapt/torch_scadann.py, protocol
+// "scadann-session" in its docstring): DANN for a fixed number of epochs (two steps per iteration,
+// the authors' weights), pseudo-labels through the stability heuristic with look-back, then step 3
+// for a fixed number of epochs. Same data, same batch sizes, same epoch counts on both sides.
+//
+//   build/bin/myoflow-bench-adapt --source <extract folder> --target <extract folder>
+//       [--epochs-dann 20] [--epochs-step3 20] [--archs tsd-dnn,convnet] [--threads 1,2] [--no-torch]
+//
+// The folders are `myoflow extract --features tsd,spectrogram` outputs (labels.npy of the source
+// is read; the target's labels are not).
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "myoflow/adapt/methods.hpp"
+#include "myoflow/model/convnet.hpp"
+#include "myoflow/model/tsd_dnn.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/npy.hpp"
+#include "myoflow/runtime/process.hpp"
+
+using namespace myoflow;
+
+namespace {
+
+struct Options {
+  std::string source, target;
+  int epochs_dann = 20, epochs_step3 = 20;
+  std::vector<std::string> archs = {"tsd-dnn", "convnet"};
+  std::string threads = "1,2";
+  bool torch = true;
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string w; std::getline(ss, w, ',');) out.push_back(w);
+  return out;
+}
+
+adapt::Dataset load(const std::string& dir, const std::string& set, bool labels) {
+  const auto x = runtime::read_npy(dir + "/" + set + ".npy");
+  adapt::Dataset d;
+  const std::size_t n = x.shape.at(0);
+  d.example_size = x.size() / n;
+  d.x.assign(x.values.begin(), x.values.end());
+  d.recording.assign(n, 0);
+  if (labels) {
+    const auto y = runtime::read_npy(dir + "/labels.npy");
+    for (std::size_t i = 0; i < n; ++i) d.y.push_back(static_cast<std::int32_t>(y.values[i]));
+  }
+  return d;
+}
+
+struct Timing {
+  double dann_s = 0, relabel_s = 0, step3_s = 0;
+  std::size_t kept = 0;
+  double total() const { return dann_s + relabel_s + step3_s; }
+};
+
+Timing run_ours(const std::string& arch, const adapt::Dataset& source, const adapt::Examples& target,
+                const Options& o) {
+  std::unique_ptr<model::Network> net;
+  if (arch == "tsd-dnn") {
+    model::TsdDnnConfig c;
+    c.n_inputs = source.example_size;
+    net = std::make_unique<model::TsdDnn>(c);
+  } else {
+    net = std::make_unique<model::SpectrogramConvNet>(model::ConvNetConfig{});
+  }
+  const auto clock = [] { return std::chrono::steady_clock::now(); };
+  const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+  Timing t;
+  // Fixed epoch counts: early stopping never triggers (patience above the epoch count).
+  adapt::DannConfig dc;
+  dc.fit = adapt::fit_config(128);
+  dc.fit.max_epochs = o.epochs_dann;
+  dc.fit.patience = o.epochs_dann + 1;
+  dc.reference_steps = true;
+  auto t0 = clock();
+  const adapt::FitResult rd = adapt::dann(*net, source, target, dc);
+  auto t1 = clock();
+  t.dann_s = secs(t0, t1);
+  const std::vector<std::int32_t> pseudo =
+      adapt::stability_pseudo_labels(*net, target, adapt::with_look_back(), adapt::Scope::session);
+  const adapt::Dataset kept = adapt::kept(target, pseudo);
+  auto t2 = clock();
+  t.relabel_s = secs(t1, t2);
+  t.kept = kept.size();
+  adapt::ScadannConfig sc;
+  sc.fit = adapt::fit_config(64, 0.2);
+  sc.fit.max_epochs = o.epochs_step3;
+  sc.fit.patience = o.epochs_step3 + 1;
+  sc.reference_steps = true;
+  if (rd.best_epoch >= 0) sc.fit.resume = std::make_shared<model::AdamState>(rd.optimizer);
+  if (kept.size() >= 4) adapt::scadann_step3(*net, source, kept, {}, sc);
+  auto t3 = clock();
+  t.step3_s = secs(t2, t3);
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
+    if (a == "--source") o.source = next();
+    else if (a == "--target") o.target = next();
+    else if (a == "--epochs-dann") o.epochs_dann = std::stoi(next());
+    else if (a == "--epochs-step3") o.epochs_step3 = std::stoi(next());
+    else if (a == "--archs") o.archs = split(next());
+    else if (a == "--threads") o.threads = next();
+    else if (a == "--no-torch") o.torch = false;
+    else {
+      fmt::print(stderr, "usage: {} --source DIR --target DIR [--epochs-dann N] [--epochs-step3 N] [--archs a,b] "
+                 "[--threads 1,2] [--no-torch]\n", argv[0]);
+      return 64;
+    }
+  }
+  try {
+    if (o.source.empty() || o.target.empty()) throw Error(Exit::usage, "--source and --target are required");
+    fmt::print("SCADANN, one session: DANN {} epochs (batch 128), heuristic with look-back, step 3 {} epochs (batch 64)\n",
+               o.epochs_dann, o.epochs_step3);
+    fmt::print("{:<9} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7}\n", "arch", "impl", "threads", "dann s", "relabel s",
+               "step3 s", "total s", "kept");
+    for (const auto& arch : o.archs) {
+      const std::string set = arch == "tsd-dnn" ? "tsd" : "spectrogram";
+      const adapt::Dataset source = load(o.source, set, true);
+      const adapt::Dataset target = load(o.target, set, false);
+      const Timing ours = run_ours(arch, source, target, o);
+      fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", arch, "myoflow", 1, ours.dann_s,
+                 ours.relabel_s, ours.step3_s, ours.total(), ours.kept);
+      std::fflush(stdout);
+      if (!o.torch) continue;
+      runtime::ChildProcess::Options po;
+      po.stdout_path = "/tmp/myoflow-bench-adapt-torch.out";
+      po.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
+      const std::string script = std::string(MYOFLOW_SOURCE_DIR) + "/bench/adapt/torch_scadann.py";
+      auto p = runtime::ChildProcess::spawn(
+          {"/usr/bin/python3", script, "--source-x", o.source + "/" + set + ".npy", "--source-y", o.source + "/labels.npy",
+           "--target-x", o.target + "/" + set + ".npy", "--arch", arch, "--epochs-dann", std::to_string(o.epochs_dann),
+           "--epochs-step3", std::to_string(o.epochs_step3), "--threads", o.threads},
+          po);
+      const auto code = p.wait(7200);
+      if (!code || *code != 0) {
+        fmt::print("  PyTorch side did not run (is python3-torch installed?); see {}\n", po.stdout_path);
+        continue;
+      }
+      std::stringstream ss(runtime::read_file(po.stdout_path));
+      for (std::string line; std::getline(ss, line);) {
+        // One flat JSON object per line; pick the numbers by key.
+        const auto num = [&](const std::string& key) {
+          const auto at = line.find("\"" + key + "\":");
+          return at == std::string::npos ? -1.0 : std::stod(line.substr(at + key.size() + 3));
+        };
+        if (num("total_s") < 0) continue;
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   ratio {:.2f}x\n", arch, "pytorch 1.13",
+                   static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"),
+                   static_cast<long>(num("kept")), num("total_s") / ours.total());
+      }
+    }
+  } catch (const Error& e) {
+    fmt::print(stderr, "myoflow-bench-adapt: {}\n", e.what());
+    return static_cast<int>(e.code());
+  }
+  return 0;
+}
