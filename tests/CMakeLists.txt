@@ -20,7 +20,7 @@ add_executable(myoflow-test-peer integration/peer.cpp)
 target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding_c::iceoryx_binding_c)
 myoflow_warnings(myoflow-test-peer)
 
-add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/signal_test.cpp
+add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
                integration/transport_test.cpp)
 target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features)
 # The example plug-in, built out of tree against an installed copy by the plugin_built fixture.

@@ -143,6 +143,7 @@ CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
                                       n.id, sp.key));
       if (port.topic.empty()) continue;  // an optional port, switched off
       (sp.port_direction == "out" ? outs : ins).push_back(port);
+      r.ports.push_back({port.node, port.port, port.topic, port.type, port.transport, sp.port_direction == "in", port.depth});
     }
   }
   std::map<std::string, const Port*> producer;
@@ -174,6 +175,20 @@ CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
     r.edges.push_back({i.topic, i.type, i.transport, o.node, o.port, i.node, i.port});
   }
 
+  // Across hosts only DDS carries data: iceoryx is shared memory on one machine.
+  std::map<std::string, const Node*> by_id;
+  for (const auto& n : g.nodes) by_id[n.id] = &n;
+  for (const auto& i : ins) {
+    const auto it = producer.find(i.topic);
+    if (it == producer.end()) continue;
+    const Node& from = *by_id.at(it->second->node);
+    const Node& to = *by_id.at(i.node);
+    if (from.host != to.host && i.transport == "iox")
+      error(i.place, fmt::format("topic '{}' crosses from host '{}' ({}) to host '{}' ({}) over iox, which is shared "
+                                 "memory on one machine; set {}.transport: dds on both ends",
+                                 i.topic, from.host, from.id, to.host, to.id, i.port));
+  }
+
   // Data edges must not form a cycle; model updates flowing back to infer are the one loop allowed.
   std::map<std::string, std::vector<std::string>> next;
   for (const auto& e : r.edges)
@@ -196,7 +211,8 @@ CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
 
 std::string to_dot(const Graph& g, const CheckResult& checked) {
   std::string out = fmt::format("digraph \"{}\" {{\n  rankdir=LR;\n  node [shape=box, fontname=\"Helvetica\"];\n", g.name);
-  for (const auto& n : g.nodes) out += fmt::format("  \"{}\" [label=\"{}\\n({})\"];\n", n.id, n.id, n.stage);
+  for (const auto& n : g.nodes)
+    out += fmt::format("  \"{}\" [label=\"{}\\n({}){}\"];\n", n.id, n.id, n.stage, n.host.empty() ? "" : "\\n@" + n.host);
   for (const auto& e : checked.edges)
     out += fmt::format("  \"{}\" -> \"{}\" [label=\"{} : {} ({})\"{}];\n", e.from_node, e.to_node, e.topic, e.type,
                        e.transport, e.type == "ModelUpdate" ? ", style=dashed" : "");

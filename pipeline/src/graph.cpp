@@ -58,7 +58,14 @@ Graph load_graph(const std::string& path) {
   g.name = root["graph"] ? scalar(path, root["graph"], "graph") : path;
   if (const auto s = root["settings"]) {
     if (!s.IsMap()) fail(place_of(path, s), "settings must be a mapping");
-    only_keys(path, s, {"roudi", "dds_domain"}, "settings");
+    only_keys(path, s, {"roudi", "dds_domain", "hosts"}, "settings");
+    if (const auto h = s["hosts"]) {
+      if (!h.IsMap() || h.size() == 0)
+        fail(place_of(path, h), "settings.hosts must be a mapping of host name: address, e.g. { armband: 10.0.0.1 }");
+      for (const auto& kv : h)
+        g.hosts[kv.first.as<std::string>()] = {scalar(path, kv.second, "the address of host " + kv.first.as<std::string>()),
+                                               place_of(path, kv.first)};
+    }
     if (s["roudi"]) {
       g.roudi = scalar(path, s["roudi"], "settings.roudi");
       if (g.roudi != "auto" && g.roudi != "external")
@@ -78,7 +85,7 @@ Graph load_graph(const std::string& path) {
   for (const auto& n : nodes) {
     const Place at = place_of(path, n);
     if (!n.IsMap()) fail(at, "a node is a mapping with id, stage and params");
-    only_keys(path, n, {"id", "stage", "params", "respawn", "required"}, "a node");
+    only_keys(path, n, {"id", "stage", "params", "respawn", "required", "host"}, "a node");
     Node node;
     node.place = at;
     if (!n["id"]) fail(at, "a node needs an id");
@@ -89,6 +96,18 @@ Graph load_graph(const std::string& path) {
       node.respawn = scalar(path, n["respawn"], "respawn");
       if (node.respawn != "never" && node.respawn != "on-failure")
         fail(place_of(path, n["respawn"]), "respawn is '" + node.respawn + "'; it is never or on-failure");
+    }
+    if (n["host"]) {
+      node.host = scalar(path, n["host"], "host");
+      if (g.hosts.find(node.host) == g.hosts.end()) {
+        std::string known;
+        for (const auto& [name, h] : g.hosts) known += (known.empty() ? "" : ", ") + name;
+        fail(place_of(path, n["host"]),
+             g.hosts.empty() ? "host '" + node.host + "' is not declared: list the graph's hosts in settings.hosts"
+                             : "host '" + node.host + "' is not in settings.hosts (" + known + ")");
+      }
+    } else if (!g.hosts.empty()) {
+      fail(at, "node '" + node.id + "' has no host, but the graph declares settings.hosts: say which host runs it");
     }
     if (n["required"]) {
       try {

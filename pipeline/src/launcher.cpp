@@ -1,6 +1,7 @@
 #include "myoflow/pipeline/launcher.hpp"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,8 +13,11 @@
 #include <functional>
 #include <map>
 #include <thread>
+#include <ctime>
 
 #include "myoflow/pipeline/check.hpp"
+#include "myoflow/pipeline/preflight.hpp"
+#include "myoflow/pipeline/status.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -49,10 +53,10 @@ std::vector<const Node*> start_order(const Graph& g, const CheckResult& c) {
 
 // What a launch started, on disk, so that the next launch of the same graph can find and stop
 // what a killed launcher left running (its nodes and RouDi outlive it when it is SIGKILLed).
-std::string state_path(const Graph& g) {
+std::string state_path(const Graph& g, const std::string& host) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "myoflow-launch";
   std::filesystem::create_directories(dir);
-  std::string name = g.name;
+  std::string name = host.empty() ? g.name : g.name + "@" + host;
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   return (dir / (name + ".state")).string();
@@ -75,9 +79,19 @@ void remove_stale(const std::string& path) {
   if (!std::filesystem::exists(path)) return;
   std::stringstream ss(runtime::read_file(path));
   std::vector<std::pair<std::string, pid_t>> alive;
+  pid_t launcher = 0;
   for (std::string what, id; ss >> what >> id;) {
     pid_t pid = 0;
     if (!(ss >> pid)) break;
+    if (what == "launcher") {
+      launcher = pid;
+      if (pid != getpid() && is_ours(pid))
+        throw Error(Exit::unavailable,
+                    "this graph is already running: launcher pid {} (state file {}). Stop it first (kill {}; it stops "
+                    "its nodes), or give this launch another graph name",
+                    pid, path, pid);
+      continue;
+    }
     if (pid > 1 && is_ours(pid)) alive.emplace_back(what + " " + id, pid);
   }
   for (const auto& [what, pid] : alive) ::kill(pid, SIGTERM);
@@ -87,11 +101,19 @@ void remove_stale(const std::string& path) {
     log::warn("removed {} (pid {}), left running by an earlier launch that did not stop cleanly", what, pid);
   }
   std::filesystem::remove(path);
-  if (!alive.empty()) std::this_thread::sleep_for(std::chrono::seconds(2));  // let RouDi notice its clients are gone
+  if (alive.empty())
+    log::warn("removed the stale state file {} of an earlier launch{} that did not stop cleanly; none of its processes "
+              "still ran",
+              path, launcher > 0 ? fmt::format(" (launcher pid {})", launcher) : std::string());
+  else
+    std::this_thread::sleep_for(std::chrono::seconds(2));  // let RouDi notice its clients are gone
 }
 
-void write_state(const std::string& path, pid_t roudi, const std::vector<std::pair<std::string, pid_t>>& nodes) {
-  std::string text = roudi > 0 ? fmt::format("roudi - {}\n", roudi) : std::string();
+void write_state(const std::string& path, pid_t roudi, pid_t monitor,
+                 const std::vector<std::pair<std::string, pid_t>>& nodes) {
+  std::string text = fmt::format("launcher - {}\n", getpid());
+  if (roudi > 0) text += fmt::format("roudi - {}\n", roudi);
+  if (monitor > 0) text += fmt::format("monitor - {}\n", monitor);
   for (const auto& [id, pid] : nodes) text += fmt::format("node {} {}\n", id, pid);
   const std::string tmp = path + ".tmp";
   {
@@ -110,7 +132,91 @@ struct Running {
   bool done = false;
 };
 
+double unix_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) / 1e9;
+}
+
+// The live view on stdout (status.hpp).
+class View {
+ public:
+  View(const LaunchOptions& o, std::string graph, StatusBoard& board) : graph_(std::move(graph)), board_(board) {
+    if (o.quiet)
+      mode_ = StatusMode::quiet;
+    else if (o.json)
+      mode_ = StatusMode::json;
+    else
+      mode_ = isatty(STDOUT_FILENO) != 0 ? StatusMode::terminal : StatusMode::plain;
+    period_ns_ = static_cast<std::int64_t>(1e9 * (o.status_period_s > 0 ? o.status_period_s
+                                                                         : (mode_ == StatusMode::terminal ? 1.0 : 5.0)));
+    next_ns_ = runtime::now_ns() + period_ns_;
+  }
+  void tick() {
+    if (mode_ == StatusMode::quiet || runtime::now_ns() < next_ns_) return;
+    next_ns_ += period_ns_ * (1 + (runtime::now_ns() - next_ns_) / period_ns_);
+    draw();
+  }
+  void draw() {
+    switch (mode_) {
+      case StatusMode::quiet:
+        return;
+      case StatusMode::terminal: {
+        const auto lines = board_.table();
+        std::string out;
+        if (drawn_ > 0) out += fmt::format("\x1b[{}F", drawn_);  // back to the table's first line
+        for (const auto& l : lines) out += "\x1b[2K" + l + "\n";
+        drawn_ = static_cast<int>(lines.size());
+        fmt::print("{}", out);
+        break;
+      }
+      case StatusMode::plain:
+        for (const auto& n : board_.nodes()) fmt::print("{}\n", StatusBoard::plain_line(n));
+        break;
+      case StatusMode::json:
+        for (const auto& n : board_.nodes()) fmt::print("{}\n", StatusBoard::json_line(graph_, n, unix_now()));
+        break;
+    }
+    std::fflush(stdout);
+  }
+  /// Something else was printed (a log line on the same terminal): draw the table anew below it.
+  void interrupted() noexcept { drawn_ = 0; }
+
+ private:
+  std::string graph_;
+  StatusBoard& board_;
+  StatusMode mode_ = StatusMode::plain;
+  std::int64_t period_ns_ = 0, next_ns_ = 0;
+  int drawn_ = 0;
+};
+
+void report(const PreflightResult& p, bool quiet) {
+  if (!quiet)
+    for (const auto& n : p.notes) log::info("preflight: {}", n);
+  for (const auto& w : p.warnings) log::warn("preflight: {}", w);
+  for (const auto& e : p.errors) log::error("preflight: {}", e);
+}
+
 }  // namespace
+
+std::string choose_host(const Graph& g, const std::string& wanted) {
+  if (!g.multi_host()) {
+    if (!wanted.empty())
+      throw Error(Exit::usage, "--host {}: graph {} declares no settings.hosts; it runs on one host", wanted, g.file);
+    return {};
+  }
+  std::string host = wanted;
+  if (host.empty()) {
+    char name[256] = {};
+    gethostname(name, sizeof name - 1);
+    host = name;
+  }
+  if (g.hosts.find(host) != g.hosts.end()) return host;
+  std::string known;
+  for (const auto& [name, h] : g.hosts) known += (known.empty() ? "" : ", ") + name;
+  throw Error(Exit::usage, "graph {} runs on hosts {}; {} is not one of them: say which this is with --host <name>", g.file,
+              known, wanted.empty() ? "this machine's hostname '" + host + "'" : "'" + host + "'");
+}
 
 int launch(const Graph& g, const LaunchOptions& o) {
   const CheckResult checked = check_graph(g, o.bin_dir);
@@ -119,31 +225,65 @@ int launch(const Graph& g, const LaunchOptions& o) {
     for (const auto& d : checked.errors) all += "\n  " + d.text();
     throw Error(Exit::usage, "graph {} does not check:{}", g.file, all);
   }
+  const std::string host = choose_host(g, o.host);
   std::filesystem::create_directories(o.work_dir);
-  const std::string state = state_path(g);
+  const std::string state = state_path(g, host);
   remove_stale(state);
+  const bool roudi_up = runtime::roudi_running();
+  if (!roudi_up)
+    if (const auto removed = remove_stale_iceoryx_files(); !removed.empty())
+      log::warn("removed {} stale iceoryx socket/lock file(s) of killed processes from /tmp (e.g. {})", removed.size(),
+                removed.front());
+  const PreflightResult pre = preflight({&g, &checked, host, roudi_up});
+  report(pre, o.quiet);
+  if (!pre.ok())
+    throw Error(Exit::unavailable, "preflight of graph {} failed ({} problem(s), each above); nothing was started", g.file,
+                pre.errors.size());
+  if (o.preflight_only) {
+    fmt::print("{}: graph checks and preflight passes{}\n", g.file, host.empty() ? "" : " on host " + host);
+    return 0;
+  }
   runtime::ensure_dds_config(runtime::DdsConfig::shm);  // inherited by every node: loopback only
   runtime::Roudi roudi;
-  if (runtime::roudi_running()) {
+  if (roudi_up) {
     log::info("using the RouDi already running");
-  } else if (g.roudi == "external") {
-    throw Error(Exit::unavailable, "graph {} says settings.roudi: external, but no RouDi runs", g.file);
+    if (pre.external_max_chunk && std::getenv("MYOFLOW_IOX_MAX_CHUNK_BYTES") == nullptr)
+      setenv("MYOFLOW_IOX_MAX_CHUNK_BYTES", std::to_string(*pre.external_max_chunk).c_str(), 1);
   } else {
-    roudi = runtime::Roudi::start(runtime::default_mempools(), o.work_dir);
+    roudi = runtime::Roudi::start(pre.pools, o.work_dir);
     log::info("started RouDi (log {})", roudi.log_path());
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
+  std::vector<const Node*> local;
+  for (const Node* n : start_order(g, checked))
+    if (n->host == host) local.push_back(n);
+  StatusBoard board(g, local);
+  View view(o, g.name, board);
+  bool dds_stats = false;  // a node without iceoryx publishes its StageStats over DDS
+  for (const Node* n : local)
+    if (const Param* p = n->param("iox"); p != nullptr && (p->value == "false" || p->value == "0")) dds_stats = true;
+  StatusMonitor monitor;
+  if (!o.quiet) {
+    try {
+      monitor = StatusMonitor::start(g.dds_domain, dds_stats);
+    } catch (const Error& e) {
+      log::warn("no live view: {}", e.what());
+    }
+  }
   std::vector<Running> nodes;
   std::uint16_t next_id = 1;
-  for (const Node* n : start_order(g, checked)) nodes.push_back({n, next_id++, {}, 0, {}, false});
+  for (const Node* n : start_order(g, checked)) {  // stage ids are unique across all hosts of the graph
+    const std::uint16_t id = next_id++;
+    if (n->host == host) nodes.push_back({n, id, {}, 0, {}, false});
+  }
   const pid_t roudi_pid = roudi.pid();
   auto save_state = [&] {
     std::vector<std::pair<std::string, pid_t>> pids;
     for (const auto& r : nodes)
       if (r.process.pid() > 0) pids.emplace_back(r.node->id, r.process.pid());
-    write_state(state, roudi_pid, pids);
+    write_state(state, roudi_pid, monitor.pid(), pids);
   };
   auto start = [&](Running& r) {
     std::vector<std::string> argv = {o.bin_dir + "/myoflow-" + r.node->stage, "name=" + r.node->id,
@@ -155,6 +295,12 @@ int launch(const Graph& g, const LaunchOptions& o) {
     po.stdout_path = o.work_dir + "/" + r.node->id + ".out";
     po.ready_pipe = true;
     r.process = runtime::ChildProcess::spawn(argv, po);
+    if (auto* b = board.find(r.node->id)) {
+      b->pid = r.process.pid();
+      b->state = "starting";
+      b->has_stats = false;
+      b->restarts = r.restarts;
+    }
     save_state();
     if (!r.process.wait_ready(30)) {
       // The graph ends with the node's own exit code when it died (65: bad data, 78: config, ...).
@@ -164,10 +310,19 @@ int launch(const Graph& g, const LaunchOptions& o) {
                   code ? fmt::format(" (it exited with {})", *code) : std::string(), po.stderr_path,
                   runtime::read_file(po.stderr_path));
     }
+    if (auto* b = board.find(r.node->id); b != nullptr && b->state == "starting") b->state = "running";
     if (!o.quiet) log::info("{} ready (pid {}, stage {})", r.node->id, r.process.pid(), r.node->stage);
+    view.interrupted();
+  };
+  auto set_exit = [&](const Running& r) {
+    if (auto* b = board.find(r.node->id); b != nullptr && r.exit_code) {
+      b->exit_code = r.exit_code;
+      b->state = *r.exit_code == 0 ? "exited" : "failed";
+    }
   };
   auto stop_all = [&](const char* why) {
     log::info("stopping the graph: {}", why);
+    view.interrupted();
     for (auto it = nodes.rbegin(); it != nodes.rend(); ++it)  // upstream first: sources stop feeding
       if (!it->done) it->process.signal(SIGTERM);
     for (auto it = nodes.rbegin(); it != nodes.rend(); ++it)
@@ -175,6 +330,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
         const auto c = it->process.wait(5);
         it->exit_code = c ? *c : it->process.stop(0);
         it->done = true;
+        set_exit(*it);
       }
   };
 
@@ -183,6 +339,8 @@ int launch(const Graph& g, const LaunchOptions& o) {
     for (auto& r : nodes) start(r);
     const std::int64_t deadline = o.timeout_s > 0 ? runtime::now_ns() + static_cast<std::int64_t>(o.timeout_s * 1e9) : 0;
     while (std::any_of(nodes.begin(), nodes.end(), [](const Running& r) { return !r.done; })) {
+      for (const auto& st : monitor.poll()) board.update(st);
+      view.tick();
       if (g_signal != 0) {
         stop_all(g_signal == SIGINT ? "SIGINT" : "SIGTERM");
         break;
@@ -199,6 +357,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
         if (*code != 0 && r.node->respawn == "on-failure" && r.restarts < 5) {
           const int backoff_ms = 250 << r.restarts;
           log::warn("{} exited with {}: respawn {} in {} ms", r.node->id, *code, r.restarts + 1, backoff_ms);
+          if (auto* b = board.find(r.node->id)) b->state = "respawning";
           std::this_thread::sleep_for(std::chrono::milliseconds(backoff_ms));
           ++r.restarts;
           start(r);
@@ -206,6 +365,8 @@ int launch(const Graph& g, const LaunchOptions& o) {
         }
         r.done = true;
         r.exit_code = code;
+        set_exit(r);
+        view.interrupted();
         if (*code != 0) {
           log::error("{} exited with {}; its log: {}/{}.log", r.node->id, *code, o.work_dir, r.node->id);
           if (r.node->required) {
@@ -220,10 +381,23 @@ int launch(const Graph& g, const LaunchOptions& o) {
     }
   } catch (...) {
     stop_all("a node could not start");
+    monitor.stop();
     throw;
   }
+  for (const auto& st : monitor.poll()) board.update(st);
+  monitor.stop();  // before RouDi: it would SIGTERM the monitor, and wait for it
+  view.draw();     // the final state of every node
   for (const auto& r : nodes)
     if (r.exit_code && *r.exit_code != 0 && r.node->required && g_signal == 0) worst = std::max(worst, *r.exit_code);
+  if (o.json)  // what each node printed (the sink's report), as JSON too: stdout stays one object per line
+    for (const auto& r : nodes) {
+      const std::string out = o.work_dir + "/" + r.node->id + ".out";
+      if (std::filesystem::exists(out))
+        fmt::print("{{\"event\":\"output\",\"graph\":{},\"node\":{},\"exit_code\":{},\"text\":{}}}\n",
+                   json_quote(g.name), json_quote(r.node->id), r.exit_code ? std::to_string(*r.exit_code) : "null",
+                   json_quote(runtime::read_file(out)));
+    }
+  std::fflush(stdout);
   roudi.stop();
   std::filesystem::remove(state);  // everything it names has ended
   std::signal(SIGINT, SIG_DFL);

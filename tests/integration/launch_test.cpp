@@ -7,9 +7,12 @@
 
 #include <csignal>
 #include <filesystem>
+#include <fstream>
+#include <optional>
 #include <thread>
 
 #include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/roudi.hpp"
 
 using namespace myoflow::runtime;
 
@@ -20,7 +23,8 @@ struct Launch {
   std::string out, log, work;
 };
 
-Launch start_launch(const std::string& name, std::vector<std::string> args) {
+Launch start_launch(const std::string& name, std::vector<std::string> args,
+                    const std::vector<std::pair<std::string, std::string>>& env = {}) {
   const std::string dir = (std::filesystem::temp_directory_path() / ("myoflow-launch-" + name)).string();
   std::filesystem::create_directories(dir);
   Launch l{{}, dir + "/launch.out", dir + "/launch.log", dir + "/work"};
@@ -29,6 +33,7 @@ Launch start_launch(const std::string& name, std::vector<std::string> args) {
   ChildProcess::Options o;
   o.stdout_path = l.out;
   o.stderr_path = l.log;
+  o.env = env;
   l.process = ChildProcess::spawn(args, o);
   return l;
 }
@@ -55,6 +60,42 @@ int myoflow_processes_left() {
 }
 
 const std::string graphs = std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/";
+
+// Runs a launch that must fail in its preflight: returns its log; checks that nothing started.
+std::string failed_preflight(const std::string& name, std::vector<std::string> args,
+                             const std::vector<std::pair<std::string, std::string>>& env = {}) {
+  auto l = start_launch(name, std::move(args), env);
+  const auto code = l.process.wait(60);
+  REQUIRE(code.has_value());
+  const std::string log = read_file(l.log);
+  CHECK_MESSAGE(*code == 69, log);
+  CHECK(log.find("nothing was started") != std::string::npos);
+  CHECK(log.find("ready (pid") == std::string::npos);
+  CHECK(myoflow_processes_left() == 0);
+  return log;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const auto end = std::min(text.find('\n', start), text.size());
+    out.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
+
+// The number after "key": in a JSON line (our own flat output), or -1.
+double json_number(const std::string& line, const std::string& key) {
+  const auto at = line.find("\"" + key + "\":");
+  if (at == std::string::npos) return -1;
+  try {
+    return std::stod(line.substr(at + key.size() + 3));
+  } catch (...) {
+    return -1;
+  }
+}
 
 }  // namespace
 
@@ -116,6 +157,132 @@ TEST_CASE("after a kill -9 of the launcher the next launch stops what it left ru
   CHECK(log.find("removed node ingest") != std::string::npos);
   CHECK(log.find("removed roudi") != std::string::npos);
   CHECK(read_file(second.out).find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(myoflow_processes_left() == 0);
+}
+
+TEST_CASE("with --json the live view is one JSON object per node per period, then each node's output") {
+  auto l = start_launch("json", {graphs + "signal.yaml", "ingest.source=bundled:?split=test&cycles=0&gestures=0",
+                                 "ingest.pace=realtime", "--json", "--status-every", "1"});
+  const auto code = l.process.wait(120);
+  REQUIRE(code.has_value());
+  CHECK_MESSAGE(*code == 0, read_file(l.log));
+  int status = 0, running_with_rate = 0, outputs = 0;
+  for (const auto& line : lines_of(read_file(l.out))) {
+    INFO(line);
+    REQUIRE(line.size() > 2);
+    CHECK(line.front() == '{');  // stdout holds nothing but JSON objects
+    CHECK(line.back() == '}');
+    if (line.find("\"event\":\"status\"") != std::string::npos) {
+      ++status;
+      for (const char* key : {"time", "restarts", "uptime_s", "rate_hz", "messages", "dropped", "gaps"})
+        CHECK(json_number(line, key) >= 0);
+      CHECK(line.find("\"compute_p99_us\":") != std::string::npos);
+      if (line.find("\"node\":\"filter\"") != std::string::npos && line.find("\"state\":\"running\"") != std::string::npos &&
+          json_number(line, "rate_hz") > 50)
+        ++running_with_rate;
+    }
+    if (line.find("\"event\":\"output\"") != std::string::npos) ++outputs;
+  }
+  CHECK(status >= 8);            // 4 nodes, at least two periods
+  CHECK(running_with_rate >= 1);  // the filter passes ~100 blocks/s of the realtime stream
+  CHECK(outputs >= 1);           // the sink's report
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(myoflow_processes_left() == 0);
+}
+
+TEST_CASE("off a terminal the live view is a plain status line per node, and --quiet prints none") {
+  auto plain = start_launch("plain", {graphs + "signal.yaml", "ingest.source=bundled:?split=test&cycles=0&gestures=0",
+                                      "ingest.pace=realtime", "--status-every", "1"});
+  REQUIRE(plain.process.wait(120) == std::optional<int>(0));
+  const std::string out = read_file(plain.out);
+  CHECK(out.find("status ingest state=running") != std::string::npos);
+  CHECK(out.find("status sink state=exited exit=0") != std::string::npos);
+  CHECK(out.find(" restarts=0") != std::string::npos);
+  CHECK(read_file(plain.log).find("preflight: RouDi: none running; starting one with pools sized from the graph") !=
+        std::string::npos);
+
+  auto quiet = start_launch("quiet", {graphs + "signal.yaml", "ingest.source=bundled:?split=test&cycles=0&gestures=0",
+                                      "ingest.pace=realtime", "--status-every", "1", "--quiet"});
+  REQUIRE(quiet.process.wait(120) == std::optional<int>(0));
+  CHECK(read_file(quiet.out).find("status ") == std::string::npos);
+  CHECK(read_file(quiet.out).find("sink:") != std::string::npos);  // the report still comes at the end
+  CHECK(read_file(quiet.log).find("preflight:") == std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(myoflow_processes_left() == 0);
+}
+
+TEST_CASE("preflight refuses a /dev/shm too small for the graph's pools and says what to do") {
+  const std::string log = failed_preflight("shm", {graphs + "signal.yaml"}, {{"MYOFLOW_SHM_FREE_BYTES", "1000000"}});
+  CHECK(log.find("/dev/shm: RouDi needs") != std::string::npos);
+  CHECK(log.find("has only 1.0 MiB free (MYOFLOW_SHM_FREE_BYTES says so)") != std::string::npos);
+  CHECK(log.find("--shm-size") != std::string::npos);
+}
+
+TEST_CASE("preflight refuses a DDS configuration file that cannot be read") {
+  const std::string log =
+      failed_preflight("dds", {graphs + "signal.yaml"}, {{"CYCLONEDDS_URI", "file:///nonexistent/cyclonedds.xml"}});
+  CHECK(log.find("DDS: CYCLONEDDS_URI=file:///nonexistent/cyclonedds.xml names a file that cannot be read") !=
+        std::string::npos);
+}
+
+TEST_CASE("preflight refuses a running RouDi whose pools cannot hold the graph's types") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-small-roudi").string();
+  std::filesystem::create_directories(dir);
+  auto roudi = Roudi::start({{128, 64}, {1024, 64}}, dir);
+  unsetenv("MYOFLOW_IOX_MAX_CHUNK_BYTES");  // so the launcher reads the pools from RouDi's own config file
+  auto l = start_launch("small-roudi", {graphs + "signal.yaml"});
+  const auto code = l.process.wait(60);
+  REQUIRE(code.has_value());
+  const std::string log = read_file(l.log);
+  CHECK_MESSAGE(*code == 69, log);
+  CHECK(log.find("RouDi: the running RouDi (pid " + std::to_string(roudi.pid()) + ", " + dir +
+                 "/roudi.toml) has no chunk large enough for topic") != std::string::npos);
+  CHECK(log.find("the largest pool has 1024 B") != std::string::npos);
+  roudi.stop();
+}
+
+TEST_CASE("preflight refuses settings.roudi external when no RouDi runs") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-external").string();
+  std::filesystem::create_directories(dir);
+  std::string text = read_file(graphs + "signal.yaml");
+  text.replace(text.find("roudi: auto"), 11, "roudi: external");
+  {
+    std::ofstream(dir + "/external.yaml") << text;
+  }
+  const std::string log = failed_preflight("external", {dir + "/external.yaml"});
+  CHECK(log.find("says settings.roudi: external, but no RouDi runs") != std::string::npos);
+}
+
+TEST_CASE("a stale state file and stale iceoryx files of killed processes are removed and the launch says so") {
+  std::filesystem::create_directories("/tmp/myoflow-launch");
+  { std::ofstream("/tmp/myoflow-launch/signal.state") << "launcher - 999999\nroudi - 999998\nnode ingest 999997\n"; }
+  { std::ofstream("/tmp/myoflow_ghost_999996") << ""; }
+  { std::ofstream("/tmp/iceoryx_rt_999995_12345.lock") << ""; }
+  auto l = start_launch("stale", {graphs + "signal.yaml", "ingest.source=bundled:?split=test&cycles=0&gestures=0",
+                                  "ingest.pace=fast"});
+  REQUIRE(l.process.wait(120) == std::optional<int>(0));
+  const std::string log = read_file(l.log);
+  CHECK(log.find("removed the stale state file /tmp/myoflow-launch/signal.state of an earlier launch (launcher pid "
+                 "999999) that did not stop cleanly") != std::string::npos);
+  CHECK(log.find("removed 2 stale iceoryx socket/lock file(s)") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists("/tmp/myoflow_ghost_999996"));
+  CHECK_FALSE(std::filesystem::exists("/tmp/myoflow-launch/signal.state"));
+}
+
+TEST_CASE("a second launch of a graph that is running is refused while the first runs on") {
+  auto first = start_launch("first", {graphs + "signal.yaml", "ingest.pace=realtime"});
+  for (int i = 0; i < 300 && read_file(first.log).find("ingest ready") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  REQUIRE(read_file(first.log).find("ingest ready") != std::string::npos);
+  auto second = start_launch("second", {graphs + "signal.yaml"});
+  const auto code = second.process.wait(60);
+  REQUIRE(code.has_value());
+  CHECK(*code == 69);
+  CHECK(read_file(second.log).find("this graph is already running: launcher pid") != std::string::npos);
+  CHECK(first.process.running());
+  first.process.signal(SIGTERM);
+  REQUIRE(first.process.wait(60) == std::optional<int>(0));
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   CHECK(myoflow_processes_left() == 0);
 }

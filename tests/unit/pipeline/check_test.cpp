@@ -2,6 +2,8 @@
 
 #include <doctest/doctest.h>
 
+#include <filesystem>
+
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/process.hpp"
 
@@ -11,6 +13,7 @@ using namespace myoflow::pipeline;
 namespace {
 
 const std::string graphs = std::string(MYOFLOW_SOURCE_DIR) + "/tests/data/graphs/";
+const std::string own = std::string(MYOFLOW_SOURCE_DIR) + "/tests/unit/pipeline/graphs/";  // the host cases
 
 // The first error of checking a graph file (the stage executables live beside this test).
 std::string first_error(const std::string& file) {
@@ -23,14 +26,24 @@ std::string first_error(const std::string& file) {
 
 TEST_SUITE("pipeline.check") {
 
-TEST_CASE("the shipped graphs check, with their edges") {
-  for (const std::string f : {"signal.yaml", "classify.yaml"}) {
-    const auto r = check_graph(load_graph(std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/" + f), runtime::executable_dir());
-    INFO(f);
-    for (const auto& e : r.errors) INFO(e.text());
+TEST_CASE("every shipped graph in pipeline/graphs checks, with its edges") {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const auto r = check_graph(load_graph(e.path().string()), runtime::executable_dir());
+    std::string errors;
+    for (const auto& d : r.errors) errors += d.text() + "\n";
+    INFO(e.path().string() << "\n" << errors);
     CHECK(r.ok());
-    CHECK(r.edges.size() >= 3);
+    CHECK(r.edges.size() >= 1);
   }
+  CHECK(n >= 6);  // signal, classify, spectrogram, tsd, benchmark, two-host
+}
+
+TEST_CASE("the shipped graphs named by issue 7 are there") {
+  for (const std::string f : {"signal.yaml", "classify.yaml", "spectrogram.yaml", "tsd.yaml", "benchmark.yaml", "two-host.yaml"})
+    CHECK_MESSAGE(std::filesystem::exists(std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/" + f), f);
 }
 
 TEST_CASE("each kind of bad graph is refused with its file, line and cause") {
@@ -48,9 +61,31 @@ TEST_CASE("each kind of bad graph is refused with its file, line and cause") {
 
 TEST_CASE("a file that is not a graph is refused while loading, with its place") {
   CHECK_THROWS_WITH_AS(load_graph(graphs + "syntax.yaml"), doctest::Contains("syntax.yaml:6:1: YAML syntax error"), Error);
-  CHECK_THROWS_WITH_AS(load_graph(graphs + "unknown_key.yaml"),
-                       doctest::Contains("unknown_key.yaml:5:5: unknown key 'host' in a node"), Error);
+  CHECK_THROWS_WITH_AS(load_graph(own + "unknown_key.yaml"),
+                       doctest::Contains("unknown_key.yaml:5:5: unknown key 'hots' in a node; known keys: host, id, params, "
+                                         "required, respawn, stage"),
+                       Error);
   CHECK_THROWS_AS(load_graph(graphs + "missing.yaml"), Error);
+}
+
+TEST_CASE("hosts: a node names a declared host, every node of a multi-host graph has one, iox stays on one host") {
+  CHECK_THROWS_WITH_AS(load_graph(own + "host_undeclared.yaml"),
+                       doctest::Contains("host_undeclared.yaml:5:11: host 'far-away' is not declared: list the graph's hosts "
+                                         "in settings.hosts"),
+                       Error);
+  CHECK_THROWS_WITH_AS(load_graph(own + "host_missing.yaml"),
+                       doctest::Contains("host_missing.yaml:9:5: node 'ingest' has no host, but the graph declares "
+                                         "settings.hosts"),
+                       Error);
+  const auto r = check_graph(load_graph(own + "cross_host_iox.yaml"), runtime::executable_dir());
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.errors.front().text().find("cross_host_iox.yaml:8:15: topic 'raw' crosses from host 'a' (ingest) to host 'b' "
+                                     "(sink) over iox") != std::string::npos);
+  const auto two = load_graph(std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/two-host.yaml");
+  CHECK(two.multi_host());
+  CHECK(two.hosts.size() == 2);
+  const auto dot = to_dot(two, check_graph(two, runtime::executable_dir()));
+  CHECK(dot.find("@") != std::string::npos);
 }
 
 TEST_CASE("command-line overrides replace or add node parameters") {

@@ -6,7 +6,9 @@
 //     different types, transports or overflow policies (iceoryx does not connect a blocking
 //     subscriber to a dropping publisher; DDS cannot block);
 //   - depths outside 1..256, a cycle among data edges (model updates may flow back);
-//   - two nodes with the same id.
+//   - two nodes with the same id;
+//   - on a graph of several hosts (settings.hosts), an iox edge between nodes on different hosts
+//     (iceoryx is shared memory, one machine): such an edge must be dds.
 // Stages describe themselves (`myoflow-<stage> --describe`), so a new stage or parameter needs
 // no change here.
 
@@ -48,9 +50,17 @@ struct Edge {
   std::string from_node, from_port, to_node, to_port;
 };
 
+/// A port of a node, connected or not (an output nobody reads still loans chunks).
+struct PortUse {
+  std::string node, port, topic, type, transport;
+  bool input = false;
+  int depth = 16;
+};
+
 struct CheckResult {
   std::vector<Diagnostic> errors;
   std::vector<Edge> edges;
+  std::vector<PortUse> ports;
   std::map<std::string, StageInfo> stages;  // by node id
   bool ok() const noexcept { return errors.empty(); }
 };

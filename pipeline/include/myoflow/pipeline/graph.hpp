@@ -12,6 +12,7 @@
 //       params: { in: raw, out: filtered }
 //       respawn: on-failure                # never (default) | on-failure
 //       required: true                     # default true
+//       host: armband                      # optional: which host of settings.hosts runs it
 //
 // Edges are not written: a node's input port consumes the topic its parameter names, which some
 // other node's output port produces. Every value keeps the line and column it came from, so each
@@ -41,7 +42,8 @@ struct Node {
   std::vector<Param> params;
   std::string respawn = "never";
   bool required = true;
-  Place place;  // of the node's entry
+  std::string host;  // "" = the host that launches the graph; else a key of Graph::hosts
+  Place place;       // of the node's entry
   const Param* param(const std::string& key) const noexcept;
 };
 
@@ -50,7 +52,13 @@ struct Graph {
   std::string file;
   std::string roudi = "auto";  // auto: start one unless running; external: must be running
   std::uint32_t dds_domain = 0;
+  struct Host {
+    std::string address;  // how the other hosts reach it (IPv4 address or DNS name)
+    Place place;
+  };
+  std::map<std::string, Host> hosts;  // settings.hosts: name -> address; empty = a one-host graph
   std::vector<Node> nodes;
+  bool multi_host() const noexcept { return !hosts.empty(); }
 };
 
 /// Reads a graph file. Throws Error(Exit::usage) naming file:line:column for a YAML syntax

@@ -5,6 +5,12 @@
 // stops the graph with its log shown), end when every node has exited (a stream's end of
 // stream drains through the graph), and on SIGINT/SIGTERM stop the nodes upstream first,
 // killing what does not stop in time. Nothing it started outlives it.
+//
+// Before it starts anything it runs the preflight (preflight.hpp): RouDi's pools against the
+// graph, /dev/shm space, the DDS configuration in effect; and it stops what an earlier launch
+// of the same graph that was killed left running, saying so. While the graph runs it shows the
+// live view of status.hpp (terminal table, plain lines, JSON lines, or nothing with quiet).
+// On a graph of several hosts (settings.hosts) it runs the nodes of one host: `host`.
 
 #include <string>
 #include <vector>
@@ -17,8 +23,16 @@ struct LaunchOptions {
   std::string bin_dir;    // where myoflow-<stage> live
   std::string work_dir;   // logs: <node>.log (stderr) and <node>.out (stdout)
   double timeout_s = 0;   // stop the graph after this long; 0 = no limit
-  bool quiet = false;     // no per-node status lines
+  bool quiet = false;     // no per-node status lines, no live view
+  bool json = false;      // the live view as one JSON object per node per period on stdout
+  double status_period_s = 0;  // live view period; 0 = 1 s on a terminal, 5 s otherwise
+  bool preflight_only = false; // check and preflight, print what was found, start nothing
+  std::string host;       // multi-host graph: which host of settings.hosts this is ("" = gethostname)
 };
+
+/// The host of g that this launch runs ("" for a one-host graph). Throws Error(usage) if g has
+/// hosts and `wanted` (or, if empty, this machine's hostname) is not one of them.
+std::string choose_host(const Graph& g, const std::string& wanted);
 
 /// Runs the graph to its end. Returns the worst exit code of the required nodes (0 if all ended
 /// cleanly). Throws Error(usage) for a graph that does not check, naming every problem.

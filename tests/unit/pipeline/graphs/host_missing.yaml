@@ -1,0 +1,11 @@
+graph: bad
+settings:
+  hosts: { a: 10.0.0.1, b: 10.0.0.2 }
+nodes:
+  - id: sink
+    stage: sink
+    host: b
+    params: { in: raw, in.transport: dds }
+  - id: ingest
+    stage: ingest
+    params: { out: raw, out.transport: dds }
