@@ -156,4 +156,18 @@ struct AdaptOptions {
 };
 int run_adapt(const AdaptOptions& o);
 
+struct EvaluateOptions {
+  std::string protocol = "kanoga-crossday";  // 3dc-within | kanoga-crossday
+  std::string data;                          // the dataset's root folder
+  std::vector<int> participants = {1, 2, 3, 4, 5};          // 3dc-within
+  std::vector<std::string> archs;                           // 3dc-within (default: lda, tsd-dnn, convnet)
+  std::vector<int> subjects = {1, 2, 3};                    // kanoga-crossday
+  std::vector<int> days = {2, 3, 5, 8, 12, 16, 20, 25, 30};  // kanoga-crossday
+  std::vector<std::string> methods;                         // kanoga-crossday (default: all)
+  std::uint64_t seed = 1;
+  int max_epochs = 0;
+  std::string out_dir = "results/evaluate";
+};
+int run_evaluate(const EvaluateOptions& o);
+
 }  // namespace myoflow::tool

@@ -5,7 +5,12 @@
 #include <filesystem>
 #include <set>
 
+#include <Eigen/Core>
+
 #include "commands.hpp"
+#include "myoflow/model/convnet.hpp"
+#include "myoflow/model/lda.hpp"
+#include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/npy.hpp"
 
@@ -101,6 +106,50 @@ adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what) {
   adapt::Dataset out = adapt::kept(d, d.y);
   if (out.size() == 0) throw Error(Exit::data, "{}: no window has a label that is one of the classes", what);
   return out;
+}
+
+std::unique_ptr<model::Network> make_network(const std::string& arch, const std::vector<std::size_t>& shape,
+                                             std::size_t classes, std::uint64_t seed) {
+  if (arch == "tsd-dnn") {
+    if (shape.size() != 1)
+      throw Error(Exit::usage, "tsd-dnn reads a feature vector; this feature set gives windows of {} dimensions",
+                  shape.size());
+    model::TsdDnnConfig c;
+    c.n_classes = classes;
+    c.n_inputs = shape[0];
+    c.seed = seed;
+    return std::make_unique<model::TsdDnn>(c);
+  }
+  if (arch == "convnet") {
+    if (shape.size() != 3)
+      throw Error(Exit::usage, "convnet reads (frames, electrodes, bins) spectrograms; use --features spectrogram");
+    model::ConvNetConfig c;
+    c.n_classes = classes;
+    c.in_channels = shape[0];
+    c.in_height = shape[1];
+    c.in_width = shape[2];
+    c.seed = seed;
+    return std::make_unique<model::SpectrogramConvNet>(c);
+  }
+  throw Error(Exit::usage, "--arch {} is not one of convnet, tsd-dnn, lda", arch);
+}
+
+namespace {
+Eigen::MatrixXd as_matrix(const adapt::Examples& e) {
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(e.size()), static_cast<Eigen::Index>(e.example_size));
+  for (std::size_t i = 0; i < e.size(); ++i)
+    for (std::size_t j = 0; j < e.example_size; ++j)
+      X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = e.example(i)[j];
+  return X;
+}
+}  // namespace
+
+double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std::size_t classes) {
+  const auto lda = model::Lda::fit(as_matrix(train), train.y, classes);
+  const std::vector<std::int32_t> pred = lda.predict(as_matrix(test));
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < pred.size(); ++i) right += pred[i] == test.y[i] ? 1 : 0;
+  return test.size() > 0 ? static_cast<double>(right) / static_cast<double>(test.size()) : 0.0;
 }
 
 }  // namespace myoflow::tool

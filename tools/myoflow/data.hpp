@@ -4,11 +4,13 @@
 // was trained on), or read back from a folder that `myoflow extract` wrote.
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "myoflow/adapt/dataset.hpp"
 #include "myoflow/model/model_file.hpp"
+#include "myoflow/model/network.hpp"
 
 namespace myoflow::tool {
 
@@ -41,5 +43,13 @@ std::vector<std::int32_t> classes_of(const model::ModelMeta& meta);
 /// Windows of `d` whose y >= 0 (the labelled ones), for training; throws Error(data) naming
 /// `what` if none is.
 adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what);
+
+/// A fresh network for windows of `shape`: "tsd-dnn" (a vector) or "convnet" (frames x
+/// electrodes x bins); Error(usage) for another architecture or a shape it cannot read.
+std::unique_ptr<model::Network> make_network(const std::string& arch, const std::vector<std::size_t>& shape,
+                                             std::size_t classes, std::uint64_t seed);
+
+/// Accuracy of an LDA fitted on `train` (labelled windows), on `test`.
+double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std::size_t classes);
 
 }  // namespace myoflow::tool

@@ -178,6 +178,19 @@ int main(int argc, char** argv) {
   adapt_cmd->add_option("--out", ad.out, "model file to write")->required();
   add_training(adapt_cmd, ad.common);
 
+  tool::EvaluateOptions ev;
+  auto* evaluate_cmd = app.add_subcommand("evaluate", "run a fixed evaluation protocol on a dataset; Markdown and CSV tables");
+  evaluate_cmd->add_option("--protocol", ev.protocol, "3dc-within or kanoga-crossday")->capture_default_str();
+  evaluate_cmd->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset)")->required();
+  evaluate_cmd->add_option("--participants", ev.participants, "3dc-within: participants")->delimiter(',')->capture_default_str();
+  evaluate_cmd->add_option("--archs", ev.archs, "3dc-within: lda, tsd-dnn, convnet")->delimiter(',');
+  evaluate_cmd->add_option("--subjects", ev.subjects, "kanoga-crossday: subjects")->delimiter(',')->capture_default_str();
+  evaluate_cmd->add_option("--days", ev.days, "kanoga-crossday: days to adapt to")->delimiter(',')->capture_default_str();
+  evaluate_cmd->add_option("--methods", ev.methods, "kanoga-crossday: methods (default all)")->delimiter(',');
+  evaluate_cmd->add_option("--seed", ev.seed, "seed of splits, orders and training")->capture_default_str();
+  evaluate_cmd->add_option("--max-epochs", ev.max_epochs, "epoch limit per training (default 500)");
+  evaluate_cmd->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
+
   auto* graph = app.add_subcommand("graph", "graph files: check them, draw them");
   graph->require_subcommand(1);
   std::string graph_file;
@@ -194,7 +207,12 @@ int main(int argc, char** argv) {
   launch->add_option("overrides", graph_overrides, "node.key=value overrides, e.g. ingest.pace=realtime");
   launch->add_option("--work-dir", lo.work_dir, "folder for the nodes' logs (default: a new one under /tmp)");
   launch->add_option("--timeout", lo.timeout_s, "stop the graph after this many seconds (0: no limit)")->capture_default_str();
-  launch->add_flag("--quiet", lo.quiet, "no per-node status lines");
+  launch->add_flag("--quiet", lo.quiet, "no per-node status lines and no live view");
+  launch->add_flag("--json", lo.json, "live view as one JSON object per node per period on stdout (docs/operating.md)");
+  launch->add_option("--status-every", lo.status_period_s, "seconds between live-view updates (0: 1 on a terminal, else 5)")
+      ->capture_default_str();
+  launch->add_option("--host", lo.host, "multi-host graph: which of its settings.hosts this is (default: the hostname)");
+  launch->add_flag("--preflight", lo.preflight_only, "check the graph and the machine (pools, /dev/shm, DDS), start nothing");
 
   auto* version = app.add_subcommand("version", "print the version and schema version");
 
@@ -218,6 +236,7 @@ int main(int argc, char** argv) {
     if (predict->parsed()) return tool::run_predict(pr);
     if (train_cmd->parsed()) return tool::run_train(tr);
     if (adapt_cmd->parsed()) return tool::run_adapt(ad);
+    if (evaluate_cmd->parsed()) return tool::run_evaluate(ev);
     if (relabel_cmd->parsed()) return tool::run_relabel(rl);
     if (model_publish->parsed()) return tool::run_model_publish(mp);
     if (graph_check->parsed() || graph_dot->parsed() || launch->parsed()) {
@@ -228,7 +247,7 @@ int main(int argc, char** argv) {
         lo.work_dir = tool::make_work_dir(lo.work_dir, "myoflow-launch");
         lo.bin_dir = bin;
         const int code = pipeline::launch(g, lo);
-        tool::print_node_outputs(g, lo.work_dir);
+        if (!lo.json && !lo.preflight_only) tool::print_node_outputs(g, lo.work_dir);
         return code;
       }
       const auto r = pipeline::check_graph(g, bin);

@@ -74,32 +74,6 @@ class ProgressPrinter {
   std::ofstream log_;
 };
 
-std::unique_ptr<model::Network> new_network(const std::string& arch, const LoadedData& d, std::size_t classes,
-                                            std::uint64_t seed) {
-  if (arch == "tsd-dnn") {
-    if (d.shape.size() != 1)
-      throw Error(Exit::usage, "tsd-dnn reads a feature vector; this feature set gives windows of {} dimensions",
-                  d.shape.size());
-    model::TsdDnnConfig c;
-    c.n_classes = classes;
-    c.n_inputs = d.shape[0];
-    c.seed = seed;
-    return std::make_unique<model::TsdDnn>(c);
-  }
-  if (arch == "convnet") {
-    if (d.shape.size() != 3)
-      throw Error(Exit::usage, "convnet reads (frames, electrodes, bins) spectrograms; use --features spectrogram");
-    model::ConvNetConfig c;
-    c.n_classes = classes;
-    c.in_channels = d.shape[0];
-    c.in_height = d.shape[1];
-    c.in_width = d.shape[2];
-    c.seed = seed;
-    return std::make_unique<model::SpectrogramConvNet>(c);
-  }
-  throw Error(Exit::usage, "--arch {} is not one of convnet, tsd-dnn, lda", arch);
-}
-
 model::ModelMeta meta_for(const DataSpec& spec, const LoadedData& d, const std::vector<std::int32_t>& classes,
                           const std::string& training_data, std::uint64_t version) {
   model::ModelMeta m;
@@ -176,7 +150,7 @@ int run_train(const TrainOptions& o) {
                classes.size(), o.out);
     return 0;
   }
-  if (!net) net = new_network(arch, d, classes.size(), o.common.seed);
+  if (!net) net = make_network(arch, d.shape, classes.size(), o.common.seed);
   if (net->input_size() != labelled.example_size)
     throw Error(Exit::data, "{}: windows of {} values, the model reads {}", spec.source, labelled.example_size,
                 net->input_size());
