@@ -21,6 +21,7 @@
 
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/convnet.hpp"
+#include "myoflow/model/threads.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/npy.hpp"
@@ -136,10 +137,16 @@ int main(int argc, char** argv) {
       const std::string set = arch == "tsd-dnn" ? "tsd" : "spectrogram";
       const adapt::Dataset source = load(o.source, set, true);
       const adapt::Dataset target = load(o.target, set, false);
-      const Timing ours = run_ours(arch, source, target, o);
-      fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", arch, "myoflow", 1, ours.dann_s,
-                 ours.relabel_s, ours.step3_s, ours.total(), ours.kept);
-      std::fflush(stdout);
+      // Ours at each thread count (the results are bit-identical; model/threads.hpp).
+      Timing ours;
+      for (const auto& th : split(o.threads)) {
+        model::set_threads(std::stoi(th));
+        const Timing t = run_ours(arch, source, target, o);
+        if (ours.total() == 0 || t.total() < ours.total()) ours = t;
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", arch, "myoflow", model::threads(),
+                   t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept);
+        std::fflush(stdout);
+      }
       if (!o.torch) continue;
       runtime::ChildProcess::Options po;
       po.stdout_path = "/tmp/myoflow-bench-adapt-torch.out";
@@ -163,7 +170,7 @@ int main(int argc, char** argv) {
           return at == std::string::npos ? -1.0 : std::stod(line.substr(at + key.size() + 3));
         };
         if (num("total_s") < 0) continue;
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   ratio {:.2f}x\n", arch, "pytorch 1.13",
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   PyTorch / best myoflow {:.2f}x\n", arch, "pytorch 1.13",
                    static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"),
                    static_cast<long>(num("kept")), num("total_s") / ours.total());
       }

@@ -4,7 +4,7 @@ file(GLOB MYOFLOW_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sr
 add_library(myoflow_model ${MYOFLOW_MODEL_SOURCES})
 add_library(myoflow::model ALIAS myoflow_model)
 target_include_directories(myoflow_model PUBLIC include)
-target_link_libraries(myoflow_model PUBLIC Eigen3::Eigen myoflow::runtime PRIVATE ZLIB::ZLIB)
+target_link_libraries(myoflow_model PUBLIC Eigen3::Eigen myoflow::runtime PRIVATE ZLIB::ZLIB Threads::Threads)
 myoflow_warnings(myoflow_model)
 # The GEMM micro-kernel alone is built for AVX2 + FMA and only called when the CPU has both
 # (src/gemm.hpp); it includes no Eigen or standard-library templates, so nothing compiled for
@@ -12,3 +12,5 @@ myoflow_warnings(myoflow_model)
 set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 # Adam's element loop vectorises only when sqrt need not set errno.
 set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# The AVX-512F kernel likewise: one translation unit, intrinsics only, called only when the CPU has it.
+set_source_files_properties(src/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")

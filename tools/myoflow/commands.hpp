@@ -131,6 +131,7 @@ struct TrainCommonOptions {
   int max_epochs = 0;
   int patience = 0;
   std::uint64_t seed = 1;
+  int threads = 2;     // of the networks' matrix products (1 or 2; results are the same)
   std::string log;     // JSON lines, one per epoch
   bool quiet = false;  // no progress lines
 };

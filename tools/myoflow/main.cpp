@@ -142,6 +142,7 @@ int main(int argc, char** argv) {
     c->add_option("--max-epochs", t.max_epochs, "epoch limit (default 500)");
     c->add_option("--patience", t.patience, "early-stopping patience in epochs (default 10)");
     c->add_option("--seed", t.seed, "seed of splits, shuffles, dropout and VAT noise")->capture_default_str();
+    c->add_option("--threads", t.threads, "threads of the matrix products, 1 or 2 (same results)")->capture_default_str();
     c->add_option("--log", t.log, "append one JSON line per epoch to this file");
     c->add_flag("--quiet", t.quiet, "no progress lines");
   };

@@ -16,6 +16,7 @@
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/lda.hpp"
+#include "myoflow/model/threads.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/npy.hpp"
@@ -119,6 +120,7 @@ adapt::FitConfig fit_from(const TrainCommonOptions& o, adapt::FitConfig base, Pr
 
 int run_train(const TrainOptions& o) {
   if (o.out.empty()) throw Error(Exit::usage, "--out is required");
+  model::set_threads(o.common.threads);
   std::unique_ptr<model::Network> net;
   model::ModelMeta init_meta;
   DataSpec spec = o.data;
@@ -168,6 +170,7 @@ int run_train(const TrainOptions& o) {
 
 int run_adapt(const AdaptOptions& o) {
   if (o.out.empty()) throw Error(Exit::usage, "--out is required");
+  model::set_threads(o.common.threads);
   const model::ModelFile f = model::load(o.model);
   if (f.meta.architecture == "lda")
     throw Error(Exit::usage, "{} is an LDA; adaptation methods train networks (use myoflow train --init to refit)",

@@ -11,9 +11,10 @@
 // + bias. Its value does not depend on m, n or how the kernel tiles them, so a batch gives
 // bit-identical rows to single examples run one by one.
 //
-// The kernel is chosen once per process (`gemm()`): AVX2+FMA when the CPU has it (a separate
-// translation unit built with -mavx2 -mfma that includes no Eigen or standard-library
-// templates, so no code compiled for AVX2 can be merged into other code), else a portable loop.
+// The kernel is chosen once per process (`gemm()`): AVX-512F, else AVX2+FMA when the CPU has
+// it (separate translation units built with -mavx512f / -mavx2 -mfma that include no Eigen or
+// standard-library templates, so no code compiled for them can be merged into other code), else
+// a portable loop. The two vector kernels give the same bits (one FMA chain per element).
 
 #include <cstddef>
 
@@ -26,10 +27,15 @@ void gemm_portable(std::size_t m, std::size_t n, std::size_t k, const float* a, 
                    std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
 void gemm_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
+void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                 std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
 
-/// The kernel for this CPU, resolved on first call.
+/// The product for this CPU: large ones split by rows over two threads (gemm.cpp, same bits
+/// whatever the split; MYOFLOW_THREADS=1 turns it off), the rest on the calling thread.
 GemmFn gemm() noexcept;
-/// "avx2-fma" or "portable".
+/// The single-thread kernel for this CPU (MYOFLOW_GEMM=avx2|portable narrows the choice).
+GemmFn kernel() noexcept;
+/// "avx512f", "avx2-fma" or "portable".
 const char* gemm_name() noexcept;
 
 }  // namespace myoflow::model::detail

@@ -1,0 +1,59 @@
+// The GEMM kernels behind every conv and linear layer (stages/model/src/gemm.hpp, internal):
+// the AVX-512F and AVX2 kernels give the same bits (one FMA chain per element, k in order), and
+// both agree with the portable loop to float rounding, over shapes that hit every tile and tail.
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "../../../stages/model/src/gemm.hpp"
+#include "myoflow/model/threads.hpp"
+
+using namespace myoflow::model::detail;
+
+TEST_CASE("the vector gemm kernels agree bit for bit and match the portable loop") {
+  __builtin_cpu_init();
+  const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  const bool avx512 = __builtin_cpu_supports("avx512f") && avx2;
+  if (!avx2) {
+    MESSAGE("no AVX2 on this CPU: only the portable kernel runs");
+    return;
+  }
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (const std::size_t m : {1u, 2u, 5u, 6u, 7u, 13u})
+    for (const std::size_t n : {1u, 8u, 15u, 16u, 17u, 31u, 33u, 64u, 130u})
+      for (const std::size_t k : {1u, 3u, 112u}) {
+        std::vector<float> a(m * k), b(k * n), bias(n), c2(m * n), c5(m * n), cp(m * n);
+        for (auto* v : {&a, &b, &bias})
+          for (auto& x : *v) x = u(rng);
+        gemm_avx2(m, n, k, a.data(), k, b.data(), n, bias.data(), c2.data(), n);
+        gemm_portable(m, n, k, a.data(), k, b.data(), n, bias.data(), cp.data(), n);
+        for (std::size_t i = 0; i < cp.size(); ++i) REQUIRE(std::abs(c2[i] - cp[i]) <= 1e-5f * static_cast<float>(k));
+        if (avx512) {
+          gemm_avx512(m, n, k, a.data(), k, b.data(), n, bias.data(), c5.data(), n);
+          INFO("m ", m, " n ", n, " k ", k);
+          REQUIRE(c5 == c2);
+        }
+      }
+  CHECK(std::string(gemm_name()) == (avx512 ? "avx512f" : "avx2-fma"));
+}
+
+TEST_CASE("a product split over two threads gives the same bits as one thread") {
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const std::size_t m = 301, n = 70, k = 260;  // above the split threshold, odd sizes
+  std::vector<float> a(m * k), b(k * n), one(m * n), two(m * n);
+  for (auto* v : {&a, &b})
+    for (auto& x : *v) x = u(rng);
+  const int before = myoflow::model::threads();
+  myoflow::model::set_threads(1);
+  gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, one.data(), n);
+  myoflow::model::set_threads(2);
+  gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, two.data(), n);
+  myoflow::model::set_threads(before);
+  CHECK(one == two);
+}
