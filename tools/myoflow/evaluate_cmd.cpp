@@ -137,8 +137,9 @@ std::map<int, char> placements(const std::string& root) {
 }
 
 int run_kanoga_crossday(const EvaluateOptions& o) {
-  const std::vector<std::string> all = {"none",  "recalibration", "adabn", "adabn-last-batch", "dann",
-                                        "vada",  "dirt-t",        "mv",    "scadann",          "scadann-short"};
+  const std::vector<std::string> all = {"none",    "recalibration",  "adabn", "adabn-last-batch",  "dann",
+                                        "dann-reference", "vada", "dirt-t", "mv", "scadann", "scadann-reference",
+                                        "scadann-short"};
   const std::vector<std::string> methods = o.methods.empty() ? all : o.methods;
   const auto place = placements(o.data);
   const auto uri = [&](int subject, int day, const std::string& rest) {
@@ -199,9 +200,10 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
           c.batch = batch;
           c.seed = o.seed;
           adapt::adabn(*net, target, c);
-        } else if (m == "dann") {
+        } else if (m == "dann" || m == "dann-reference") {
           adapt::DannConfig c;
           c.fit = f;
+          c.reference_steps = m == "dann-reference";
           adapt::dann(*net, source, target, c);
         } else if (m == "vada" || m == "dirt-t") {
           adapt::VadaConfig c;
@@ -218,9 +220,10 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
           c.fit = f;
           c.fit.validation_fraction = 0.2;
           adapt::mv(*net, source, target, c, &pseudo);
-        } else if (m == "scadann" || m == "scadann-short") {
+        } else if (m == "scadann" || m == "scadann-short" || m == "scadann-reference") {
           adapt::ScadannConfig c;
           c.dann.fit = f;
+          c.reference_steps = c.dann.reference_steps = m == "scadann-reference";
           c.fit = fit_for(o, adapt::fit_config(batch, 0.2));
           if (m == "scadann-short")  // lengths for 1.5 s gestures: 0.5 s buffer, 1 s instabilities, 0.25 s back
             c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, true);
