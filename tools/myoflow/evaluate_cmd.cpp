@@ -26,6 +26,7 @@
 
 #include "commands.hpp"
 #include "data.hpp"
+#include "statistics.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/relabel/quality.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -59,6 +60,20 @@ struct Report {
         csv += fmt::format("{},{},{},{}\n", title, name, columns[i], values[i]);
       }
       t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
+    }
+    fmt::print("{}", t);
+    std::fflush(stdout);
+    markdown += t;
+  }
+  /// A table of preformatted cells (no percent scaling).
+  void text_table(const std::string& title, const std::vector<std::string>& columns,
+                  const std::vector<std::pair<std::string, std::vector<std::string>>>& rows) {
+    std::string t = fmt::format("\n### {}\n\n| | {} |\n|---|", title, fmt::join(columns, " | "));
+    for (std::size_t i = 0; i < columns.size(); ++i) t += "---|";
+    t += "\n";
+    for (const auto& [name, cells] : rows) {
+      t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
+      for (std::size_t i = 0; i < cells.size(); ++i) csv += fmt::format("{},{},{},{}\n", title, name, columns[i], cells[i]);
     }
     fmt::print("{}", t);
     std::fflush(stdout);
@@ -262,6 +277,39 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
   report.table("kanoga-crossday: accuracy per day, mean over subjects (%)", day_columns, per_day_rows);
   if (!quality.empty())
     report.table("kanoga-crossday: pseudo-labels on the adaptation stream (%)", {"windows kept", "kept correct"}, quality);
+  // The paper's statistics over the (subject, day) blocks, each method against no calibration.
+  if (acc_all.count("none") > 0 && methods.size() > 1) {
+    std::vector<std::vector<double>> scores;
+    for (const auto& m : methods) scores.push_back(acc_all[m]);
+    const std::vector<double> rank = friedman_mean_ranks(scores);
+    std::vector<double> p;
+    std::vector<std::string> compared;
+    for (const auto& m : methods)
+      if (m != "none") {
+        p.push_back(wilcoxon_p(acc_all[m], acc_all["none"]));
+        compared.push_back(m);
+      }
+    const std::vector<double> ph = holm(p);
+    std::vector<std::pair<std::string, std::vector<std::string>>> stats;
+    for (std::size_t i = 0; i < methods.size(); ++i) {
+      const auto& m = methods[i];
+      const auto at = std::find(compared.begin(), compared.end(), m);
+      const bool base = at == compared.end();
+      const std::size_t j = static_cast<std::size_t>(at - compared.begin());
+      stats.emplace_back(m, std::vector<std::string>{
+                                fmt::format("{:.2f}", rank[i]),
+                                base ? "–" : fmt::format("{:+.1f}", 100 * (mean(acc_all[m]) - mean(acc_all["none"]))),
+                                base ? "–" : fmt::format("{:.2g}", ph[j]),
+                                base ? "–" : fmt::format("{:.2f}", cohens_dz(acc_all[m], acc_all["none"]))});
+    }
+    report.text_table(fmt::format("kanoga-crossday: Friedman mean rank over {} (subject, day) blocks; against no "
+                                  "calibration: difference (points), Wilcoxon p (Holm), Cohen's dz",
+                                  acc_all["none"].size()),
+                      {"mean rank", "Δ vs none", "p (Holm)", "dz"}, stats);
+  }
+  for (const auto& m : methods)
+    for (std::size_t i = 0; i < acc_all[m].size(); ++i)
+      report.csv += fmt::format("per block,{},{},{}\n", m, i, acc_all[m][i]);
   report.write(o.out_dir, "kanoga-crossday");
   return 0;
 }
