@@ -47,7 +47,9 @@ TEST_CASE("the shipped graphs named by issue 7 are there") {
 }
 
 TEST_CASE("each kind of bad graph is refused with its file, line and cause") {
-  CHECK(first_error("unknown_stage.yaml") == graphs + "unknown_stage.yaml:5:5: node 'magic': unknown stage 'telepathy'; known stages: features, filter, infer, ingest, relay, sink");
+  // The known stages are the executables beside the test (whatever exists), ingest among them.
+  CHECK(first_error("unknown_stage.yaml").rfind(graphs + "unknown_stage.yaml:5:5: node 'magic': unknown stage 'telepathy'; known stages: ", 0) == 0);
+  CHECK(first_error("unknown_stage.yaml").find("ingest") != std::string::npos);
   CHECK(first_error("unknown_param.yaml").find("unknown_param.yaml:5:25: node 'ingest': stage 'ingest' has no parameter 'speed'") != std::string::npos);
   CHECK(first_error("no_producer.yaml").find("no_producer.yaml:5:15: node 'filter': input in reads topic 'nothing', which no node produces") != std::string::npos);
   CHECK(first_error("type_mismatch.yaml").find("topic 'raw': 'ingest' produces SampleBlock but 'infer' reads FeatureFrame") != std::string::npos);
