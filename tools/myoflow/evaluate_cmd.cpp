@@ -154,7 +154,7 @@ std::map<int, char> placements(const std::string& root) {
 int run_kanoga_crossday(const EvaluateOptions& o) {
   const std::vector<std::string> all = {"none",    "recalibration",  "adabn", "adabn-last-batch",  "dann",
                                         "dann-reference", "vada", "dirt-t", "mv", "scadann", "scadann-reference",
-                                        "scadann-short"};
+                                        "scadann-short", "scadann-short-no-look-back"};
   const std::vector<std::string> methods = o.methods.empty() ? all : o.methods;
   const auto place = placements(o.data);
   const auto uri = [&](int subject, int day, const std::string& rest) {
@@ -235,13 +235,15 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
           c.fit = f;
           c.fit.validation_fraction = 0.2;
           adapt::mv(*net, source, target, c, &pseudo);
-        } else if (m == "scadann" || m == "scadann-short" || m == "scadann-reference") {
+        } else if (m == "scadann" || m == "scadann-reference" || m.rfind("scadann-short", 0) == 0) {
           adapt::ScadannConfig c;
           c.dann.fit = f;
           c.reference_steps = c.dann.reference_steps = m == "scadann-reference";
           c.fit = fit_for(o, adapt::fit_config(batch, 0.2));
-          if (m == "scadann-short")  // lengths for 1.5 s gestures: 0.5 s buffer, 1 s instabilities, 0.25 s back
-            c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, true);
+          // Lengths for 1.5 s gestures: 0.5 s buffer, 1 s longest kept instability, 0.25 s look-back
+          // (or none: these streams switch motion abruptly, with no reaction delay to look back over).
+          if (m.rfind("scadann-short", 0) == 0)
+            c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, m == "scadann-short");
           const auto r = adapt::scadann(*net, source, target, replay[m], c);
           pseudo = r.pseudo_labels;
           replay[m].push_back(r.pseudo_labelled);
