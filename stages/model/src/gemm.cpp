@@ -143,8 +143,10 @@ class RowSplitter {
   std::thread helper_;
 };
 
-// About 0.2 ms of work: below it, waking the helper costs more than it saves.
-constexpr double k_split_macs = 1 << 21;
+// About 1 ms of work. Below it, waking the helper (tens of µs on a VM, a dozen products per
+// training step) cost more than it saved: the TSD DNN's batch-128 products (~10 M multiply-adds)
+// ran 25 % slower split than whole; the ConvNet's (20-80 M) run 1.3x faster split.
+constexpr double k_split_macs = 1 << 24;
 
 void gemm_dispatch(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                    std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {

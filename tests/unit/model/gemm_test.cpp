@@ -45,7 +45,7 @@ TEST_CASE("the vector gemm kernels agree bit for bit and match the portable loop
 TEST_CASE("a product split over two threads gives the same bits as one thread") {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  const std::size_t m = 301, n = 70, k = 260;  // above the split threshold, odd sizes
+  const std::size_t m = 301, n = 130, k = 501;  // above the split threshold (2^24 multiply-adds), odd sizes
   std::vector<float> a(m * k), b(k * n), one(m * n), two(m * n);
   for (auto* v : {&a, &b})
     for (auto& x : *v) x = u(rng);
