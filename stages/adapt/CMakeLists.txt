@@ -6,3 +6,8 @@ add_library(myoflow::adapt ALIAS myoflow_adapt)
 target_include_directories(myoflow_adapt PUBLIC include)
 target_link_libraries(myoflow_adapt PUBLIC myoflow::model myoflow::relabel myoflow::runtime)
 myoflow_warnings(myoflow_adapt)
+
+# The adapt stage (build/bin/myoflow-adapt): its main is outside src/, so not in the library.
+add_executable(myoflow-adapt main.cpp)
+target_link_libraries(myoflow-adapt PRIVATE myoflow::adapt myoflow::features myoflow::runtime Threads::Threads)
+myoflow_warnings(myoflow-adapt)

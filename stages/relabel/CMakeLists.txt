@@ -7,3 +7,8 @@ add_library(myoflow::relabel ALIAS myoflow_relabel)
 target_include_directories(myoflow_relabel PUBLIC include)
 target_link_libraries(myoflow_relabel PUBLIC myoflow::runtime)
 myoflow_warnings(myoflow_relabel)
+
+# The online relabel stage (build/bin/myoflow-relabel).
+add_executable(myoflow-relabel main.cpp)
+target_link_libraries(myoflow-relabel PRIVATE myoflow::relabel myoflow::runtime Threads::Threads)
+myoflow_warnings(myoflow-relabel)

@@ -1,0 +1,121 @@
+// The publication guard (guard.hpp).
+
+#include "myoflow/adapt/guard.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::adapt {
+namespace {
+
+// Argmax per window (eval mode), in batches; false if an output is not finite.
+bool predict_all(model::Network& net, const Examples& e, std::vector<std::int32_t>& out) {
+  const std::size_t k = net.n_classes(), batch = 256;
+  out.assign(e.size(), -1);
+  std::vector<float> probs(batch * k);
+  bool finite = true;
+  for (std::size_t a = 0; a < e.size(); a += batch) {
+    const std::size_t n = std::min(batch, e.size() - a);
+    net.predict(e.example(a), n, probs.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      const float* row = probs.data() + i * k;
+      std::size_t best = 0;
+      for (std::size_t c = 0; c < k; ++c) {
+        if (!std::isfinite(row[c])) finite = false;
+        if (row[c] > row[best]) best = c;
+      }
+      out[a + i] = static_cast<std::int32_t>(best);
+    }
+  }
+  return finite;
+}
+
+}  // namespace
+
+void check(const GuardConfig& cfg) {
+  if (!(cfg.max_drop >= 0.0 && cfg.max_drop <= 1.0))
+    throw Error(Exit::usage, "guard_max_drop is {}; it must lie in [0, 1] (0.05 = 5 points of accuracy)", cfg.max_drop);
+  if (!(cfg.min_agreement >= 0.0 && cfg.min_agreement <= 1.0))
+    throw Error(Exit::usage, "guard_min_agreement is {}; it must lie in [0, 1]", cfg.min_agreement);
+  if (!(cfg.min_class_ratio >= 0.0 && cfg.min_class_ratio <= 1.0))
+    throw Error(Exit::usage, "guard_min_class_ratio is {}; it must lie in [0, 1]", cfg.min_class_ratio);
+}
+
+GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
+  std::vector<std::string> failed;
+  if (!m.finite) failed.push_back("the candidate's outputs are not all finite");
+  const double drop = m.current_source_accuracy - m.candidate_source_accuracy;
+  if (drop > cfg.max_drop)
+    failed.push_back(fmt::format("source validation accuracy drops from {:.2f} % to {:.2f} % ({:.2f} points, at most {:.2f} allowed)",
+                                 100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, 100 * drop,
+                                 100 * cfg.max_drop));
+  const bool enough = m.pseudo_kept >= std::max<std::size_t>(cfg.min_pseudo, 1);
+  if (enough && m.agreement < cfg.min_agreement)
+    failed.push_back(fmt::format("it agrees with {:.2f} % of the {} kept pseudo-labels (at least {:.2f} % needed)",
+                                 100 * m.agreement, m.pseudo_kept, 100 * cfg.min_agreement));
+  if (m.current_classes > 0 &&
+      static_cast<double>(m.candidate_classes) < cfg.min_class_ratio * static_cast<double>(m.current_classes))
+    failed.push_back(fmt::format("it predicts {} classes on the session where the current model predicts {}: collapsed",
+                                 m.candidate_classes, m.current_classes));
+  GuardVerdict v;
+  v.accepted = failed.empty();
+  const std::string numbers = fmt::format(
+      "source validation accuracy {:.2f} % -> {:.2f} % over {} windows; pseudo-label agreement {:.2f} % (current {:.2f} %) "
+      "over {} kept windows; {} -> {} classes predicted",
+      100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, m.source_windows, 100 * m.agreement,
+      100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
+  if (v.accepted) {
+    v.reason = "accepted: " + numbers;
+  } else {
+    v.reason = "rejected: ";
+    for (std::size_t i = 0; i < failed.size(); ++i) v.reason += (i ? "; " : "") + failed[i];
+    v.reason += " (" + numbers + ")";
+  }
+  return v;
+}
+
+GuardMeasures measure_guard(model::Network& current, model::Network& candidate, const Dataset& source_validation,
+                            const Examples& target, std::span<const std::int32_t> pseudo) {
+  if (pseudo.size() != target.size())
+    throw Error(Exit::software, "guard: {} pseudo-labels for {} target windows", pseudo.size(), target.size());
+  GuardMeasures m;
+  std::vector<std::int32_t> a, b;
+  const bool fa = predict_all(current, source_validation, a);
+  const bool fb = predict_all(candidate, source_validation, b);
+  std::size_t ra = 0, rb = 0;
+  for (std::size_t i = 0; i < source_validation.size(); ++i) {
+    ra += a[i] == source_validation.y[i] ? 1 : 0;
+    rb += b[i] == source_validation.y[i] ? 1 : 0;
+  }
+  m.source_windows = source_validation.size();
+  const double n = static_cast<double>(std::max<std::size_t>(m.source_windows, 1));
+  m.current_source_accuracy = static_cast<double>(ra) / n;
+  m.candidate_source_accuracy = static_cast<double>(rb) / n;
+  const bool ta = predict_all(current, target, a);
+  const bool tb = predict_all(candidate, target, b);
+  (void)fa;
+  (void)ta;
+  m.finite = fb && tb;
+  std::size_t agree = 0, agree_current = 0;
+  for (std::size_t i = 0; i < target.size(); ++i) {
+    if (pseudo[i] < 0) continue;
+    ++m.pseudo_kept;
+    agree += b[i] == pseudo[i] ? 1 : 0;
+    agree_current += a[i] == pseudo[i] ? 1 : 0;
+  }
+  if (m.pseudo_kept > 0) {
+    m.agreement = static_cast<double>(agree) / static_cast<double>(m.pseudo_kept);
+    m.current_agreement = static_cast<double>(agree_current) / static_cast<double>(m.pseudo_kept);
+  }
+  m.current_classes = std::set<std::int32_t>(a.begin(), a.end()).size();
+  m.candidate_classes = std::set<std::int32_t>(b.begin(), b.end()).size();
+  if (target.size() == 0) m.current_classes = m.candidate_classes = 0;
+  return m;
+}
+
+}  // namespace myoflow::adapt

@@ -1,0 +1,137 @@
+// The adapt stage's guard: a candidate that loses source accuracy beyond the bound, disagrees with
+// the kept pseudo-labels, collapses onto few classes or outputs non-finite values is rejected,
+// with the reason; an unchanged or better one is accepted.
+
+#include "myoflow/adapt/guard.hpp"
+
+#include <doctest/doctest.h>
+
+#include <random>
+
+#include "myoflow/adapt/train.hpp"
+#include "myoflow/model/classifier.hpp"
+#include "myoflow/model/tsd_dnn.hpp"
+#include "myoflow/runtime/error.hpp"
+
+using namespace myoflow;
+using namespace myoflow::adapt;
+
+namespace {
+
+constexpr std::size_t k_in = 8, k_classes = 3;
+
+Dataset blobs(std::size_t per_class, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> noise(0.0f, 0.5f);
+  Dataset d;
+  d.example_size = k_in;
+  for (std::size_t c = 0; c < k_classes; ++c)
+    for (std::size_t w = 0; w < per_class; ++w) {
+      for (std::size_t j = 0; j < k_in; ++j) d.x.push_back((j % k_classes == c ? 2.0f : 0.0f) + noise(rng));
+      d.y.push_back(static_cast<std::int32_t>(c));
+      d.recording.push_back(static_cast<std::int32_t>(c));
+    }
+  return d;
+}
+
+GuardMeasures good() {
+  GuardMeasures m;
+  m.current_source_accuracy = 0.90;
+  m.candidate_source_accuracy = 0.88;
+  m.source_windows = 100;
+  m.agreement = 0.8;
+  m.current_agreement = 0.95;
+  m.pseudo_kept = 50;
+  m.current_classes = m.candidate_classes = 6;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("adapt guard accepts a candidate within the bound and rejects each failure with its reason") {
+  const GuardConfig cfg;  // max_drop 0.05, min_agreement 0.5, min_class_ratio 0.5
+  const auto ok = judge(cfg, good());
+  CHECK(ok.accepted);
+  CHECK(ok.reason.rfind("accepted", 0) == 0);
+
+  auto m = good();
+  m.candidate_source_accuracy = 0.84;  // 6 points down
+  auto v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("source validation accuracy drops") != std::string::npos);
+
+  m = good();
+  m.candidate_source_accuracy = 0.8501;  // just within 5 points
+  CHECK(judge(cfg, m).accepted);
+
+  m = good();
+  m.agreement = 0.3;
+  v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("pseudo-labels") != std::string::npos);
+
+  m = good();
+  m.candidate_classes = 2;
+  v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("collapsed") != std::string::npos);
+
+  m = good();
+  m.finite = false;
+  CHECK_FALSE(judge(cfg, m).accepted);
+
+  m = good();
+  m.agreement = 0.0;
+  m.pseudo_kept = 0;  // no pseudo-labels: nothing to agree with, not a failure
+  CHECK(judge(cfg, m).accepted);
+
+  GuardConfig bad;
+  bad.max_drop = -0.1;
+  CHECK_THROWS_AS(check(bad), Error);
+  bad = GuardConfig{};
+  bad.min_agreement = 1.5;
+  CHECK_THROWS_AS(check(bad), Error);
+}
+
+TEST_CASE("adapt guard measures two networks: the same model passes, a zeroed one is rejected") {
+  const Dataset source = blobs(60, 1), val = blobs(20, 2), target = blobs(30, 3);
+  model::TsdDnnConfig c;
+  c.n_inputs = k_in;
+  c.n_classes = k_classes;
+  c.seed = 3;
+  model::TsdDnn net(c);
+  FitConfig f = fit_config(32);
+  f.max_epochs = 30;
+  f.lr = 0.01;
+  train_supervised(net, source, f);
+  model::ModelMeta meta;
+  meta.class_names = {"0", "1", "2"};
+  meta.feature_set = "test";
+  const auto file = model::to_model_file(net, meta);
+  auto current = model::network_from_model_file(file);
+  auto same = model::network_from_model_file(file);
+  // The pseudo-labels: the target's true classes on every other window (as a relabeller keeps some).
+  std::vector<std::int32_t> pseudo(target.size(), -1);
+  for (std::size_t i = 0; i < target.size(); i += 2) pseudo[i] = target.y[i];
+
+  const auto m = measure_guard(*current, *same, val, target, pseudo);
+  CHECK(m.source_windows == val.size());
+  CHECK(m.current_source_accuracy > 0.9);
+  CHECK(m.candidate_source_accuracy == m.current_source_accuracy);
+  CHECK(m.agreement == m.current_agreement);
+  CHECK(m.pseudo_kept == target.size() / 2);
+  CHECK(m.current_classes == k_classes);
+  CHECK(judge(GuardConfig{}, m).accepted);
+
+  auto broken = model::network_from_model_file(file);
+  for (const auto& name : broken->parameter_names())
+    for (float& v : broken->tensor_data(name)) v = 0.0f;
+  broken->parameters_changed();
+  const auto b = measure_guard(*current, *broken, val, target, pseudo);
+  CHECK(b.candidate_classes == 1);
+  CHECK(b.candidate_source_accuracy < 0.5);
+  const auto v = judge(GuardConfig{}, b);
+  CHECK_FALSE(v.accepted);
+  MESSAGE(v.reason);
+  CHECK_THROWS_AS(measure_guard(*current, *same, val, target, std::vector<std::int32_t>(3, 0)), Error);
+}
