@@ -97,7 +97,11 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
       {bin("myoflow"), "launch", std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/selfcal.yaml", "--work-dir",
        dir + "/work", "--quiet", "adapt.source=" + dir + "/src", "adapt.model_file=" + dir + "/m.myom",
        "adapt.store=" + store, "infer.model_file=" + dir + "/m.myom", "relabel.dump=" + dir + "/relabel",
-       "adapt.fault=bad_first", "adapt.policy=every:60", "adapt.max_epochs=5", "ingest.pace=x10"},
+       "adapt.fault=bad_first", "adapt.policy=every:60", "adapt.max_epochs=5", "ingest.pace=x10",
+       // A genuine 5-epoch candidate can lose a few points of source accuracy, more or less
+       // depending on which windows had arrived when it started; the guard's refusal is tested
+       // with the broken candidate, so the bound here only has to let a real one through.
+       "adapt.guard_max_drop=0.2"},
       o);
   // Once the first (broken) candidate is refused, kill adapt: the launcher respawns it and it
   // resumes from its store while the stream goes on.
