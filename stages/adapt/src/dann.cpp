@@ -19,13 +19,7 @@ FitResult dann(model::Network& net, const Dataset& source, const Examples& targe
   const double w = cfg.domain_weight;
   detail::Epoch epoch;
   epoch.train = [&](std::mt19937_64& rng) {
-    src.shuffle(rng);
-    tgt.shuffle(rng);
-    const std::size_t steps = std::min(src.count(), tgt.count());
-    double total = 0;
-    for (std::size_t b = 0; b < steps; ++b) {
-      src.gather(b);
-      tgt.gather(b);
+    return detail::zip_epoch(src, tgt, rng, [&] {
       adam.zero_grad();
       // Source and target are separate passes, so each batch is normalised with its own
       // statistics (what the reference's passes do, too).
@@ -53,9 +47,8 @@ FitResult dann(model::Network& net, const Dataset& source, const Examples& targe
         net.backward_logits(grads.gesture(), grads.domain());
         adam.step();
       }
-      total += loss;
-    }
-    return total / static_cast<double>(std::max<std::size_t>(steps, 1));
+      return loss;
+    });
   };
   epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : train); };
   return detail::run_epochs(net, adam, cfg.fit, "dann", epoch);

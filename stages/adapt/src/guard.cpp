@@ -49,11 +49,18 @@ void check(const GuardConfig& cfg) {
 GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
   std::vector<std::string> failed;
   if (!m.finite) failed.push_back("the candidate's outputs are not all finite");
+  // Two references, one bound: the served model (a single swap may not lose more than max_drop)
+  // and the starting model (all the swaps together may not either). The higher one binds.
   const double drop = m.current_source_accuracy - m.candidate_source_accuracy;
   if (drop > cfg.max_drop)
     failed.push_back(fmt::format("source validation accuracy drops from {:.2f} % to {:.2f} % ({:.2f} points, at most {:.2f} allowed)",
                                  100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, 100 * drop,
                                  100 * cfg.max_drop));
+  const double drift = m.start_source_accuracy - m.candidate_source_accuracy;
+  if (m.start_source_accuracy >= 0 && drift > cfg.max_drop)
+    failed.push_back(fmt::format("source validation accuracy is {:.2f} points below the starting model's {:.2f} % "
+                                 "(at most {:.2f} allowed: drift across swaps)",
+                                 100 * drift, 100 * m.start_source_accuracy, 100 * cfg.max_drop));
   const bool enough = m.pseudo_kept >= std::max<std::size_t>(cfg.min_pseudo, 1);
   if (enough && m.agreement < cfg.min_agreement)
     failed.push_back(fmt::format("it agrees with {:.2f} % of the {} kept pseudo-labels (at least {:.2f} % needed)",
@@ -64,10 +71,12 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
                                  m.candidate_classes, m.current_classes));
   GuardVerdict v;
   v.accepted = failed.empty();
+  const std::string start =
+      m.start_source_accuracy >= 0 ? fmt::format(" (starting model {:.2f} %)", 100 * m.start_source_accuracy) : std::string();
   const std::string numbers = fmt::format(
-      "source validation accuracy {:.2f} % -> {:.2f} % over {} windows; pseudo-label agreement {:.2f} % (current {:.2f} %) "
+      "source validation accuracy {:.2f} % -> {:.2f} % over {} windows{}; pseudo-label agreement {:.2f} % (current {:.2f} %) "
       "over {} kept windows; {} -> {} classes predicted",
-      100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, m.source_windows, 100 * m.agreement,
+      100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, m.source_windows, start, 100 * m.agreement,
       100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
   if (v.accepted) {
     v.reason = "accepted: " + numbers;
@@ -77,6 +86,15 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
     v.reason += " (" + numbers + ")";
   }
   return v;
+}
+
+double source_accuracy(model::Network& net, const Dataset& d) {
+  if (d.size() == 0) return 0;
+  std::vector<std::int32_t> a;
+  predict_all(net, d, a);
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) right += a[i] == d.y[i] ? 1 : 0;
+  return static_cast<double>(right) / static_cast<double>(d.size());
 }
 
 GuardMeasures measure_guard(model::Network& current, model::Network& candidate, const Dataset& source_validation,

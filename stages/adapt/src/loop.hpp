@@ -3,6 +3,7 @@
 // buffers, the epoch loop with plateau, early stopping and best-state restore.
 
 #include <cstddef>
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <random>
@@ -41,6 +42,23 @@ class Batches {
   std::vector<float> x_;
   std::vector<int> y_;
 };
+
+/// One epoch over two sets' batches side by side (each reshuffled, a then b; as many steps as the
+/// shorter has batches, as the reference's zip of two loaders): gathers batch i of both, then
+/// step() does the work and returns that step's loss. Returns the mean loss.
+template <class Step>
+double zip_epoch(Batches& a, Batches& b, std::mt19937_64& rng, Step&& step) {
+  a.shuffle(rng);
+  b.shuffle(rng);
+  const std::size_t steps = std::min(a.count(), b.count());
+  double total = 0;
+  for (std::size_t i = 0; i < steps; ++i) {
+    a.gather(i);
+    b.gather(i);
+    total += step();
+  }
+  return total / static_cast<double>(std::max<std::size_t>(steps, 1));
+}
 
 /// dL/d logits accumulated from several weighted losses on one forward's outputs.
 class LossGrads {

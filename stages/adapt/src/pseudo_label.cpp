@@ -84,13 +84,7 @@ FitResult scadann_step3(model::Network& net, const Dataset& source, const Datase
   const double w = cfg.domain_weight;
   detail::Epoch epoch;
   epoch.train = [&](std::mt19937_64& rng) {
-    sb.shuffle(rng);
-    tb.shuffle(rng);
-    const std::size_t steps = std::min(sb.count(), tb.count());
-    double total = 0;
-    for (std::size_t b = 0; b < steps; ++b) {
-      sb.gather(b);
-      tb.gather(b);
+    return detail::zip_epoch(sb, tb, rng, [&] {
       adam.zero_grad();
       const model::Outputs& os = net.forward(sb.x(), sb.size(), model::Mode::train);
       grads.reset(sb.size(), k);
@@ -116,9 +110,8 @@ FitResult scadann_step3(model::Network& net, const Dataset& source, const Datase
         net.backward_logits(grads.gesture(), grads.domain());
         adam.step();
       }
-      total += loss;
-    }
-    return total / static_cast<double>(std::max<std::size_t>(steps, 1));
+      return loss;
+    });
   };
   epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : tgt_train); };
   return detail::run_epochs(net, adam, cfg.fit, "scadann step 3", epoch);
