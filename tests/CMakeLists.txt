@@ -4,7 +4,8 @@ include(doctest)
 # Unit tests: pure computation, no IPC; run anywhere.
 # tests/unit/<module>/<thing>_test.cpp mirrors the header it tests.
 file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
-add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS})
+# statistics.cpp: the evaluate command's method comparisons, plain functions tested on their own.
+add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS} ${PROJECT_SOURCE_DIR}/tools/myoflow/statistics.cpp)
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
                       myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline)
 # The pipeline tests ask the stage executables to describe themselves.
