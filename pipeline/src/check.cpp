@@ -6,6 +6,7 @@
 #include <functional>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -77,9 +78,29 @@ std::map<std::string, std::string> find_stages(const std::string& bin_dir) {
   return out;
 }
 
-CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
+CheckResult check_graph(const Graph& given, const std::string& bin_dir) {
   CheckResult r;
   auto error = [&](const Place& p, std::string m) { r.errors.push_back({p, std::move(m)}); };
+
+  // Graph-wide folders. Whether they exist on this machine is the preflight's question (a graph
+  // is often checked on another machine than the one that runs it); their form is checked here.
+  for (const auto& [what, dir, at] : {std::tuple{"settings.log_dir", given.log_dir, given.log_dir_place},
+                                      std::tuple{"settings.data_dir", given.data_dir, given.data_dir_place}}) {
+    if (dir.empty()) continue;
+    if (dir.find("${") != std::string::npos)
+      error(at, fmt::format("{} is '{}'; it is a folder, with no substitution in it", what, dir));
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+      error(at, fmt::format("{} is '{}', which is a file, not a folder", what, dir));
+  }
+  // ${data_dir} in parameters.
+  Graph g = given;
+  for (auto& n : g.nodes)
+    for (auto& p : n.params) {
+      std::string problem;
+      p.value = substitute(p.value, g.data_dir, problem);
+      if (!problem.empty()) error(p.place, fmt::format("node '{}', parameter {}: {}", n.id, p.key, problem));
+    }
   const auto available = find_stages(bin_dir);
   std::string known;
   for (const auto& [name, path] : available) known += (known.empty() ? "" : ", ") + name;

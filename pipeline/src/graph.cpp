@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <charconv>
 #include <set>
 
 #include "myoflow/runtime/error.hpp"
@@ -58,7 +59,16 @@ Graph load_graph(const std::string& path) {
   g.name = root["graph"] ? scalar(path, root["graph"], "graph") : path;
   if (const auto s = root["settings"]) {
     if (!s.IsMap()) fail(place_of(path, s), "settings must be a mapping");
-    only_keys(path, s, {"roudi", "dds_domain", "hosts"}, "settings");
+    only_keys(path, s, {"roudi", "dds_domain", "hosts", "log_dir", "data_dir"}, "settings");
+    for (const char* key : {"log_dir", "data_dir"}) {
+      const auto v = s[key];
+      if (!v) continue;
+      const std::string what = std::string("settings.") + key;
+      std::string dir = scalar(path, v, what);
+      if (dir.empty()) fail(place_of(path, v), what + " is empty; give a folder, or leave the key out");
+      (std::string(key) == "log_dir" ? g.log_dir : g.data_dir) = dir;
+      (std::string(key) == "log_dir" ? g.log_dir_place : g.data_dir_place) = place_of(path, v);
+    }
     if (const auto h = s["hosts"]) {
       if (!h.IsMap() || h.size() == 0)
         fail(place_of(path, h), "settings.hosts must be a mapping of host name: address, e.g. { armband: 10.0.0.1 }");
@@ -72,11 +82,13 @@ Graph load_graph(const std::string& path) {
         fail(place_of(path, s["roudi"]), "settings.roudi is '" + g.roudi + "'; it is auto or external");
     }
     if (s["dds_domain"]) {
+      std::uint32_t d = 231;
       try {
-        g.dds_domain = s["dds_domain"].as<std::uint32_t>();
+        d = s["dds_domain"].as<std::uint32_t>();
       } catch (const YAML::Exception&) {
-        fail(place_of(path, s["dds_domain"]), "settings.dds_domain must be a number 0..230");
       }
+      if (d > 230) fail(place_of(path, s["dds_domain"]), "settings.dds_domain must be a number 0..230");
+      g.dds_domain = d;
     }
   }
   const auto nodes = root["nodes"];
@@ -91,6 +103,8 @@ Graph load_graph(const std::string& path) {
     if (!n["id"]) fail(at, "a node needs an id");
     if (!n["stage"]) fail(at, "a node needs a stage");
     node.id = scalar(path, n["id"], "id");
+    if (node.id == "settings")
+      fail(place_of(path, n["id"]), "a node cannot be called 'settings': settings.<key>=value overrides a graph setting");
     node.stage = scalar(path, n["stage"], "stage");
     if (n["respawn"]) {
       node.respawn = scalar(path, n["respawn"], "respawn");
@@ -133,6 +147,29 @@ void apply_overrides(Graph& g, const std::vector<std::string>& overrides) {
     if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0)
       throw Error(Exit::usage, "override '{}' is not of the form node.key=value", o);
     const std::string id = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1), value = o.substr(eq + 1);
+    if (id == "settings") {
+      const Place cli{"command line", 0, 0};
+      if (key == "log_dir" || key == "data_dir") {
+        if (value.empty()) throw Error(Exit::usage, "override '{}': settings.{} needs a folder", o, key);
+        (key == "log_dir" ? g.log_dir : g.data_dir) = value;
+        (key == "log_dir" ? g.log_dir_place : g.data_dir_place) = cli;
+      } else if (key == "roudi") {
+        if (value != "auto" && value != "external")
+          throw Error(Exit::usage, "override '{}': settings.roudi is auto or external", o);
+        g.roudi = value;
+      } else if (key == "dds_domain") {
+        std::uint32_t d = 0;
+        const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), d);
+        if (ec != std::errc{} || end != value.data() + value.size() || d > 230)
+          throw Error(Exit::usage, "override '{}': settings.dds_domain is a number 0..230", o);
+        g.dds_domain = d;
+      } else {
+        throw Error(Exit::usage,
+                    "override '{}': settings.{} cannot be set from the command line (roudi, dds_domain, log_dir, data_dir can)",
+                    o, key);
+      }
+      continue;
+    }
     Node* node = nullptr;
     for (auto& n : g.nodes)
       if (n.id == id) node = &n;
@@ -146,6 +183,44 @@ void apply_overrides(Graph& g, const std::vector<std::string>& overrides) {
       }
     if (!set) node->params.push_back({key, value, {"command line", 0, 0}});
   }
+}
+
+std::string substitute(const std::string& value, const std::string& data_dir, std::string& problem) {
+  static const std::string name = "${data_dir}";
+  std::string out;
+  std::size_t at = 0;
+  for (;;) {
+    const auto start = value.find("${", at);
+    if (start == std::string::npos) break;
+    if (value.compare(start, name.size(), name) != 0) {
+      const auto end = value.find('}', start);
+      problem = fmt::format("'{}' is not a substitution myoflow knows; the only one is ${{data_dir}} (settings.data_dir)",
+                            end == std::string::npos ? value.substr(start) : value.substr(start, end - start + 1));
+      return value;
+    }
+    if (data_dir.empty()) {
+      problem = "${data_dir} names settings.data_dir, which the graph does not set (set it in settings, or on the "
+                "command line as settings.data_dir=<folder>)";
+      return value;
+    }
+    out += value.substr(at, start - at) + data_dir;
+    at = start + name.size();
+  }
+  return out + value.substr(at);
+}
+
+Graph substituted(const Graph& g) {
+  Graph out = g;
+  for (auto& n : out.nodes)
+    for (auto& p : n.params) {
+      std::string problem;
+      p.value = substitute(p.value, g.data_dir, problem);
+      if (!problem.empty()) {
+        if (p.place.line == 0) throw Error(Exit::usage, "{}: node '{}', parameter {}: {}", p.place.file, n.id, p.key, problem);
+        fail(p.place, fmt::format("node '{}', parameter {}: {}", n.id, p.key, problem));
+      }
+    }
+  return out;
 }
 
 }  // namespace myoflow::pipeline

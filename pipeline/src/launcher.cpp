@@ -218,13 +218,14 @@ std::string choose_host(const Graph& g, const std::string& wanted) {
               known, wanted.empty() ? "this machine's hostname '" + host + "'" : "'" + host + "'");
 }
 
-int launch(const Graph& g, const LaunchOptions& o) {
-  const CheckResult checked = check_graph(g, o.bin_dir);
+int launch(const Graph& given, const LaunchOptions& o) {
+  const CheckResult checked = check_graph(given, o.bin_dir);
   if (!checked.ok()) {
     std::string all;
     for (const auto& d : checked.errors) all += "\n  " + d.text();
-    throw Error(Exit::usage, "graph {} does not check:{}", g.file, all);
+    throw Error(Exit::usage, "graph {} does not check:{}", given.file, all);
   }
+  const Graph g = substituted(given);  // ${data_dir} in the parameters, as checked
   const std::string host = choose_host(g, o.host);
   std::filesystem::create_directories(o.work_dir);
   const std::string state = state_path(g, host);
@@ -243,6 +244,10 @@ int launch(const Graph& g, const LaunchOptions& o) {
     fmt::print("{}: graph checks and preflight passes{}\n", g.file, host.empty() ? "" : " on host " + host);
     return 0;
   }
+  // settings.log_dir: the nodes' logs (and RouDi's); their stdout stays in the work folder, from
+  // which the caller prints it, and is copied beside the logs at the end.
+  const std::string log_dir = g.log_dir.empty() ? o.work_dir : g.log_dir;
+  std::filesystem::create_directories(log_dir);
   runtime::ensure_dds_config(runtime::DdsConfig::shm);  // inherited by every node: loopback only
   runtime::Roudi roudi;
   if (roudi_up) {
@@ -250,7 +255,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
     if (pre.external_max_chunk && std::getenv("MYOFLOW_IOX_MAX_CHUNK_BYTES") == nullptr)
       setenv("MYOFLOW_IOX_MAX_CHUNK_BYTES", std::to_string(*pre.external_max_chunk).c_str(), 1);
   } else {
-    roudi = runtime::Roudi::start(pre.pools, o.work_dir);
+    roudi = runtime::Roudi::start(pre.pools, log_dir);
     log::info("started RouDi (log {})", roudi.log_path());
   }
   std::signal(SIGINT, on_signal);
@@ -291,7 +296,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
                                      "dds_domain=" + std::to_string(g.dds_domain)};
     for (const auto& p : r.node->params) argv.push_back(p.key + "=" + p.value);
     runtime::ChildProcess::Options po;
-    po.stderr_path = o.work_dir + "/" + r.node->id + ".log";
+    po.stderr_path = log_dir + "/" + r.node->id + ".log";
     po.stdout_path = o.work_dir + "/" + r.node->id + ".out";
     po.ready_pipe = true;
     r.process = runtime::ChildProcess::spawn(argv, po);
@@ -368,7 +373,7 @@ int launch(const Graph& g, const LaunchOptions& o) {
         set_exit(r);
         view.interrupted();
         if (*code != 0) {
-          log::error("{} exited with {}; its log: {}/{}.log", r.node->id, *code, o.work_dir, r.node->id);
+          log::error("{} exited with {}; its log: {}/{}.log", r.node->id, *code, log_dir, r.node->id);
           if (r.node->required) {
             worst = std::max(worst, *code);
             stop_all(("required node '" + r.node->id + "' failed").c_str());
@@ -398,6 +403,16 @@ int launch(const Graph& g, const LaunchOptions& o) {
                    json_quote(runtime::read_file(out)));
     }
   std::fflush(stdout);
+  if (std::filesystem::path(log_dir) != std::filesystem::path(o.work_dir)) {
+    std::error_code ec;
+    for (const auto& r : nodes) {
+      const std::string out = o.work_dir + "/" + r.node->id + ".out";
+      if (std::filesystem::exists(out, ec))
+        std::filesystem::copy_file(out, log_dir + "/" + r.node->id + ".out",
+                                   std::filesystem::copy_options::overwrite_existing, ec);
+    }
+    if (!o.quiet) log::info("the nodes' logs are in {} (settings.log_dir)", log_dir);
+  }
   roudi.stop();
   std::filesystem::remove(state);  // everything it names has ended
   std::signal(SIGINT, SIG_DFL);

@@ -1,6 +1,7 @@
 #include "myoflow/pipeline/preflight.hpp"
 
 #include <signal.h>
+#include <unistd.h>
 #include <sys/statvfs.h>
 
 #include <algorithm>
@@ -263,6 +264,33 @@ PreflightResult preflight(const PreflightInput& in) {
   const Graph& g = *in.graph;
   const CheckResult& c = *in.checked;
   PreflightResult r;
+
+  // ---- the graph's folders on this machine ----------------------------------------------------
+  namespace fs = std::filesystem;
+  auto where = [](const Place& p) {
+    return p.line == 0 ? p.file : fmt::format("{}:{}:{}", p.file, p.line, p.column);
+  };
+  std::error_code ec;
+  if (!g.data_dir.empty()) {
+    if (!fs::is_directory(g.data_dir, ec))
+      r.errors.push_back(fmt::format("data: settings.data_dir '{}' ({}) is not a folder here ({}); the parameters that "
+                                     "name ${{data_dir}} would not find their files. Create it (with the model and "
+                                     "source files the graph's comment names), or point settings.data_dir=<folder> at it",
+                                     g.data_dir, where(g.data_dir_place), fs::absolute(g.data_dir, ec).string()));
+    else
+      r.notes.push_back(fmt::format("data: ${{data_dir}} is {}", g.data_dir));
+  }
+  if (!g.log_dir.empty()) {
+    fs::path p = fs::absolute(g.log_dir, ec);
+    while (!p.empty() && !fs::exists(p, ec) && p != p.root_path()) p = p.parent_path();
+    if (!fs::is_directory(p, ec) || ::access(p.c_str(), W_OK | X_OK) != 0)
+      r.errors.push_back(fmt::format("logs: settings.log_dir '{}' ({}) cannot be {} here: {} is not a folder this user "
+                                     "may write in. Give another folder (settings.log_dir=<folder> on the command line)",
+                                     g.log_dir, where(g.log_dir_place),
+                                     fs::exists(g.log_dir, ec) ? "written" : "created", p.string()));
+    else
+      r.notes.push_back(fmt::format("logs: the nodes' logs go to {}", g.log_dir));
+  }
 
   // ---- the DDS configuration in effect --------------------------------------------------------
   const DdsConfigInfo dds = dds_config_in_effect();

@@ -3,12 +3,17 @@
 
 #include <doctest/doctest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <regex>
 #include <thread>
 
 #include "myoflow/runtime/process.hpp"
@@ -283,6 +288,82 @@ TEST_CASE("a second launch of a graph that is running is refused while the first
   CHECK(first.process.running());
   first.process.signal(SIGTERM);
   REQUIRE(first.process.wait(60) == std::optional<int>(0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(myoflow_processes_left() == 0);
+}
+
+
+TEST_CASE("on a terminal myoflow launch redraws its live view in place, one line per node") {
+  // A pseudo-terminal: the launcher's stdout is its slave side (so isatty() holds), this test reads
+  // the master side, as a terminal emulator would.
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  REQUIRE(master >= 0);
+  REQUIRE(grantpt(master) == 0);
+  REQUIRE(unlockpt(master) == 0);
+  const std::string slave = ptsname(master);
+  {  // raw output: no \n -> \r\n, so the bytes read are the bytes written
+    const int s = ::open(slave.c_str(), O_RDWR | O_NOCTTY);
+    REQUIRE(s >= 0);
+    termios t{};
+    REQUIRE(tcgetattr(s, &t) == 0);
+    t.c_oflag &= ~static_cast<tcflag_t>(OPOST);
+    REQUIRE(tcsetattr(s, TCSANOW, &t) == 0);
+    ::close(s);
+  }
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-launch-tty").string();
+  std::filesystem::create_directories(dir);
+  ChildProcess::Options o;
+  o.stdout_path = slave;
+  o.stderr_path = dir + "/launch.log";
+  auto p = ChildProcess::spawn({executable_dir() + "/myoflow", "launch", graphs + "signal.yaml",
+                                "ingest.source=bundled:?split=test&cycles=0&gestures=0", "ingest.pace=realtime",
+                                "--status-every", "0.5", "--work-dir", dir + "/work"},
+                               o);
+  std::string screen;
+  std::optional<int> code;
+  for (int i = 0; i < 2400 && !code; ++i) {  // up to 120 s; drain the master so the launcher never blocks on it
+    pollfd pfd{master, POLLIN, 0};
+    if (poll(&pfd, 1, 50) > 0 && (pfd.revents & POLLIN) != 0) {
+      char buf[4096];
+      const ssize_t n = ::read(master, buf, sizeof buf);
+      if (n > 0) screen.append(buf, static_cast<std::size_t>(n));
+    }
+    code = p.wait(0);
+  }
+  for (;;) {  // what is left in the pty after the launcher's exit
+    pollfd pfd{master, POLLIN, 0};
+    char buf[4096];
+    ssize_t n = 0;
+    if (poll(&pfd, 1, 100) <= 0 || (n = ::read(master, buf, sizeof buf)) <= 0) break;
+    screen.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(master);
+  REQUIRE(code.has_value());
+  CHECK_MESSAGE(*code == 0, read_file(dir + "/launch.log"));
+  INFO(screen);
+  // No plain status lines on a terminal: the table instead, with its header and a line per node.
+  CHECK(screen.find("status ingest state=") == std::string::npos);
+  const std::string header = "\x1b[2Knode ";
+  CHECK(screen.find(header) != std::string::npos);
+  for (const char* node : {"ingest", "filter", "features", "sink"})
+    CHECK_MESSAGE(screen.find(std::string("\x1b[2K") + node + " ") != std::string::npos, node);
+  // Redrawn in place: after the first draw, the cursor goes back up to the table's first line
+  // (CSI <n> F, n = header + 4 nodes) before each redraw, and each line is erased (CSI 2 K) first.
+  const std::string up = "\x1b[5F";
+  std::size_t redraws = 0;
+  for (auto at = screen.find(up); at != std::string::npos; at = screen.find(up, at + 1)) {
+    ++redraws;
+    CHECK(screen.compare(at + up.size(), header.size(), header) == 0);  // straight into the header, redrawn
+  }
+  CHECK(redraws >= 2);
+  // The last table shows every node ended, each with its exit code.
+  const auto last = screen.rfind(header);
+  REQUIRE(last != std::string::npos);
+  const std::string final_table = screen.substr(last);
+  for (const char* node : {"ingest", "filter", "features", "sink"})
+    CHECK(std::regex_search(final_table, std::regex(std::string("\x1b\\[2K") + node + " +exited 0 ")));
+  // Running rows showed a rate: the filter passes ~100 blocks/s of the realtime stream.
+  CHECK(std::regex_search(screen, std::regex("\x1b\\[2Kfilter +running +[0-9]+ +[0-9]+\\.[0-9]")));
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   CHECK(myoflow_processes_left() == 0);
 }

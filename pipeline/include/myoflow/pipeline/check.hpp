@@ -9,6 +9,9 @@
 //   - two nodes with the same id;
 //   - on a graph of several hosts (settings.hosts), an iox edge between nodes on different hosts
 //     (iceoryx is shared memory, one machine): such an edge must be dds.
+//   - settings.log_dir / settings.data_dir naming a file, a ${...} other than ${data_dir} in a
+//     parameter, ${data_dir} in a graph without settings.data_dir (the parameters are checked
+//     with ${data_dir} substituted; whether the folders exist here is the preflight's question).
 // Stages describe themselves (`myoflow-<stage> --describe`), so a new stage or parameter needs
 // no change here.
 

@@ -2,7 +2,7 @@
 // A pipeline graph, as a YAML file names it (docs/graphs.md):
 //
 //   graph: demo
-//   settings: { roudi: auto, dds_domain: 0 }
+//   settings: { roudi: auto, dds_domain: 0, log_dir: /var/log/myoflow/demo, data_dir: /srv/emg }
 //   nodes:
 //     - id: ingest
 //       stage: ingest                      # the process myoflow-ingest
@@ -17,6 +17,10 @@
 // Edges are not written: a node's input port consumes the topic its parameter names, which some
 // other node's output port produces. Every value keeps the line and column it came from, so each
 // message names its place. Loading checks only the file's shape; check.hpp checks the graph.
+//
+// A parameter value may name the graph's data folder as ${data_dir} (settings.data_dir); the
+// text is kept as written here and substituted where it is used (check_graph, launch), after
+// the command-line overrides, which may set settings.data_dir themselves.
 
 #include <cstdint>
 #include <map>
@@ -57,6 +61,9 @@ struct Graph {
     Place place;
   };
   std::map<std::string, Host> hosts;  // settings.hosts: name -> address; empty = a one-host graph
+  std::string log_dir;   // settings.log_dir: where the launcher writes the node logs; "" = its work folder
+  std::string data_dir;  // settings.data_dir: the folder parameters name as ${data_dir}; "" = none
+  Place log_dir_place, data_dir_place;  // where each was set (the file, or "command line")
   std::vector<Node> nodes;
   bool multi_host() const noexcept { return !hosts.empty(); }
 };
@@ -65,8 +72,17 @@ struct Graph {
 /// error, an unknown key, a missing id or stage, or a value of the wrong kind.
 Graph load_graph(const std::string& path);
 
-/// Applies `node.key=value` overrides (from the command line) on top of the file's parameters.
-/// Throws Error(usage) for a word not of that form or an unknown node.
+/// Applies `node.key=value` overrides (from the command line) on top of the file's parameters;
+/// `settings.<key>=value` sets a graph-wide setting instead (roudi, dds_domain, log_dir,
+/// data_dir). Throws Error(usage) for a word not of that form, an unknown node or setting.
 void apply_overrides(Graph& g, const std::vector<std::string>& overrides);
+
+/// `value` with every ${data_dir} replaced by `data_dir`. Any other ${...}, or ${data_dir} while
+/// data_dir is empty, is a problem: it is described in `problem` and the value comes back as is.
+std::string substitute(const std::string& value, const std::string& data_dir, std::string& problem);
+
+/// g with substitute() applied to every node parameter. Throws Error(usage) naming the place of
+/// the first problem (check_graph reports them all as diagnostics instead).
+Graph substituted(const Graph& g);
 
 }  // namespace myoflow::pipeline

@@ -1,0 +1,8 @@
+graph: bad
+nodes:
+  - id: sink
+    stage: sink
+    params: { in: raw }
+  - id: ingest
+    stage: ingest
+    params: { out: raw, source: "${data_dir}/a.csv" }

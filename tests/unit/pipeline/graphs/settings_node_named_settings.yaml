@@ -1,0 +1,5 @@
+graph: bad
+nodes:
+  - id: settings
+    stage: sink
+    params: { in: raw }
