@@ -4,7 +4,9 @@
 # adapt adapts at the end of each day (policy: session) in the background while the next day
 # streams, and the day's pseudo-labels join the source side for the later days (SCADANN's replay).
 # A second infer serves the day-1 model unchanged (no model updates reach it), so the two sinks
-# print the served and the no-recalibration accuracy side by side, with the versions swapped.
+# print the served and the no-recalibration accuracy side by side, with the versions swapped:
+# per model version, in total, and one `session <day>: ...; served by v<N> ...` line per day
+# (docs/selfcal.md, The sink's accuracy report; measured in docs/results.md).
 # Edges as in selfcal.yaml: raw blocks, the edges adapt reads drop-oldest (256 deep), adapt respawns.
 #   ingest -> features (tsd, no filter) -> infer -> relabel -> adapt -> (model) -> infer -> sink
 #                                       \-> infer_static -> sink_static

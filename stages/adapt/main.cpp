@@ -9,7 +9,8 @@
 // (end: at the end of the stream; every:<s>: every <s> seconds of new data; command: when the
 // file <store>/adapt.now appears), adapts the model in service on a worker thread at a lower CPU
 // priority (nice), so the stage keeps consuming. The candidate must pass the guard (guard.hpp:
-// source validation accuracy, pseudo-label agreement); a rejected one is kept in
+// source validation accuracy against the served model and against the starting model of
+// model_file, pseudo-label agreement); a rejected one is kept in
 // <store>/rejected/ with its reason, an accepted one is saved as <store>/models/v<N>.myom (+ .adam)
 // and published on `model` as a ModelUpdate with the next version, for infer to swap in.
 // A restart resumes from the store and from the newest accepted model in <store>/models/.
@@ -72,7 +73,9 @@ std::vector<ParamSpec> specs() {
       {"patience", "0", "early-stopping patience; 0 = the method's default"},
       {"seed", "1", "seed of the adaptation and of the source validation split"},
       {"nice", "10", "nice increment of the training thread (lower CPU priority than the live path)"},
-      {"guard_max_drop", "0.05", "source validation accuracy may drop by at most this (absolute)"},
+      {"guard_max_drop", "0.05", "source validation accuracy may drop by at most this (absolute) below the served model "
+                                 "and below the starting model (model_file)"},
+      {"guard_start_bound", "true", "also bound the drop against the starting model (false: only against the served one)"},
       {"guard_min_agreement", "0.5", "the candidate must agree with at least this share of the kept pseudo-labels"},
       {"guard_min_class_ratio", "0.5", "it must predict at least this share of the classes the current model predicts"},
       {"guard_val_fraction", "0.1", "share of the source held out (never trained on) for the guard"},
@@ -180,10 +183,11 @@ struct JobResult {
 
 class Adapter {
  public:
+  // start_accuracy: the starting (calibration) model's accuracy on source_val; < 0 = not bounded.
   Adapter(const Params& p, model::ModelFile current, std::string current_path, adapt::Dataset source_train,
-          adapt::Dataset source_val, double hop_s)
-      : p_(p), hop_s_(hop_s), current_(std::move(current)), current_path_(std::move(current_path)),
-        source_train_(std::move(source_train)), source_val_(std::move(source_val)) {
+          adapt::Dataset source_val, double hop_s, double start_accuracy)
+      : p_(p), hop_s_(hop_s), start_accuracy_(start_accuracy), current_(std::move(current)),
+        current_path_(std::move(current_path)), source_train_(std::move(source_train)), source_val_(std::move(source_val)) {
     guard_.max_drop = p.real("guard_max_drop");
     guard_.min_agreement = p.real("guard_min_agreement");
     guard_.min_class_ratio = p.real("guard_min_class_ratio");
@@ -283,7 +287,8 @@ class Adapter {
         r.summary += "; then broken on purpose (fault hook)";
       }
       auto cur = model::network_from_model_file(current_);
-      const auto m = adapt::measure_guard(*cur, *net, source_val_, job.target, job.pseudo);
+      auto m = adapt::measure_guard(*cur, *net, source_val_, job.target, job.pseudo);
+      m.start_source_accuracy = start_accuracy_;
       r.verdict = adapt::judge(guard_, m);
       model::ModelMeta meta = current_.meta;
       meta.model_version = job.version;
@@ -305,6 +310,7 @@ class Adapter {
 
   const Params& p_;
   double hop_s_;
+  double start_accuracy_;
   model::ModelFile current_;
   std::string current_path_;
   adapt::Dataset source_train_, source_val_;
@@ -399,6 +405,7 @@ void run(Node& node) {
   // The model in service: the newest accepted one in the store, else model=.
   std::string model_path = p.str("model_file");
   model::ModelFile start = model::load(model_path);
+  const model::ModelFile calibration = start;  // the guard's fixed reference (drift across swaps and restarts)
   std::uint64_t stored_version = start.meta.model_version;
   if (const std::string newer = newest_model(store_dir + "/models", stored_version); !newer.empty()) {
     log::info("resuming from the accepted model {} (v{}) instead of {} (v{})", newer, stored_version, model_path,
@@ -422,8 +429,22 @@ void run(Node& node) {
   const auto split = model::split_indices(source.size(), p.real("guard_val_fraction"), static_cast<std::uint64_t>(p.integer("seed")));
   log::info("source {}: {} labelled windows ({} for adaptation, {} held out for the guard), {} classes",
             p.str("source"), source.size(), split.train.size(), split.validation.size(), classes.size());
-  Adapter adapter(p, start, model_path, adapt::select(source, split.train), adapt::select(source, split.validation),
-                  hop_s);
+  adapt::Dataset source_val = adapt::select(source, split.validation);
+  double start_accuracy = -1;
+  if (p.flag("guard_start_bound")) {
+    if (calibration.meta.feature_set != set || calibration.meta.class_names != start.meta.class_names)
+      throw Error(Exit::data, "{} and the stored model {} differ in feature set or classes", p.str("model_file"), model_path);
+    auto net = model::network_from_model_file(calibration);
+    if (net->input_size() != input_size)
+      throw Error(Exit::data, "{} reads {} values, the stored model {} reads {}", p.str("model_file"), net->input_size(),
+                  model_path, input_size);
+    start_accuracy = adapt::source_accuracy(*net, source_val);
+    log::info("guard: the starting model {} (v{}) scores {:.2f} % on the held-out source; no candidate more than {:.2f} "
+              "points below it or below the served model is published",
+              p.str("model_file"), calibration.meta.model_version, 100 * start_accuracy, 100 * p.real("guard_max_drop"));
+  }
+  Adapter adapter(p, start, model_path, adapt::select(source, split.train), std::move(source_val), hop_s,
+                  start_accuracy);
   source = adapt::Dataset{};
 
   // Policy.

@@ -1,4 +1,4 @@
-add_library(myoflow_sink src/latency_report.cpp)
+add_library(myoflow_sink src/latency_report.cpp src/accuracy_report.cpp)
 add_library(myoflow::sink ALIAS myoflow_sink)
 target_include_directories(myoflow_sink PUBLIC include)
 target_link_libraries(myoflow_sink PUBLIC myoflow::schemas myoflow::runtime)

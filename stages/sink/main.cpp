@@ -1,7 +1,9 @@
 // myoflow-sink: the end of a measuring graph. Takes messages of `type` on `in` and reports, from the
 // traces they carry, the rate and every stage's and hop's latency: one line per `report_s`, and
 // a table at the end of the stream (FLAG_END_OF_STREAM), on `count` messages, or on SIGTERM.
-// Stage names come from the StageStats on `stats`.
+// Stage names come from the StageStats on `stats`. A Prediction stream is also scored against
+// the ground-truth labels it carries: in total, per model version and, when it carries several
+// sessions (Header.session_id, e.g. one per day), per session with the versions that served it.
 //
 //   myoflow-sink in=relayed stage_id=3
 //   myoflow-sink in=features type=FeatureFrame
@@ -20,6 +22,7 @@
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
+#include "myoflow/sink/accuracy_report.hpp"
 #include "myoflow/sink/latency_report.hpp"
 
 using namespace myoflow;
@@ -117,8 +120,7 @@ template <msg::Topic T> void run_typed(Node& node) {
 
   std::int64_t first_ns = 0, last_ns = 0, next_report = now_ns() + report_ns;
   std::uint64_t samples = 0, first_samples = 0, window_messages = 0;
-  std::uint64_t labelled = 0, correct = 0, undecided = 0;  // Prediction: against the ground-truth label
-  std::map<std::uint64_t, std::uint64_t> versions;          // Prediction: windows per model version
+  sink::AccuracyReport accuracy;  // Prediction: against the ground-truth label, per version and session
   bool end = false;
   while (node.running() && !end) {
     node.wait();
@@ -136,13 +138,8 @@ template <msg::Topic T> void run_typed(Node& node) {
       }
       samples += samples_of(*block);
       if constexpr (std::is_same_v<T, msg::Prediction>)
-        if (block->n_classes > 0) ++versions[block->model_version];
-      if constexpr (std::is_same_v<T, msg::Prediction>)
-        if (block->n_classes > 0 && block->hdr.label >= 0) {
-          ++labelled;
-          correct += block->gesture == block->hdr.label ? 1 : 0;
-          undecided += block->gesture < 0 ? 1 : 0;
-        }
+        if (block->n_classes > 0)
+          accuracy.record(block->hdr.session_id, block->model_version, block->hdr.label, block->gesture);
       if constexpr (std::is_same_v<T, msg::FeatureFrame>)
         if (dump) dump->add(*block);
       ++window_messages;
@@ -169,10 +166,7 @@ template <msg::Topic T> void run_typed(Node& node) {
              report.messages(), span_s, rate, sample_rate, in.counters().seq.gaps(),
              in.counters().seq.out_of_order(), in.counters().dropped, end ? "" : " (stopped before end of stream)",
              report.table(node.name()));
-  for (const auto& [v, n] : versions) fmt::print("model version {}: {} windows\n", v, n);
-  if (labelled > 0)
-    fmt::print("accuracy {:.2f} % over {} windows with a ground-truth label ({} without a decision)\n",
-               100.0 * static_cast<double>(correct) / static_cast<double>(labelled), labelled, undecided);
+  fmt::print("{}", accuracy.lines());
   std::fflush(stdout);
   if (dump) dump->write();
 }

@@ -135,3 +135,76 @@ TEST_CASE("adapt guard measures two networks: the same model passes, a zeroed on
   MESSAGE(v.reason);
   CHECK_THROWS_AS(measure_guard(*current, *same, val, target, std::vector<std::int32_t>(3, 0)), Error);
 }
+
+TEST_CASE("adapt guard bounds the drop against the starting model too, so swaps cannot drift down") {
+  const GuardConfig cfg;  // max_drop 0.05
+  // A chain of swaps, each 3 points below the model it replaces: against the served model alone
+  // every one passes; against the starting model the second one (6 points down in all) fails.
+  GuardMeasures m = good();
+  m.start_source_accuracy = 0.90;
+  m.current_source_accuracy = 0.90;
+  m.candidate_source_accuracy = 0.87;
+  CHECK(judge(cfg, m).accepted);
+  m.current_source_accuracy = 0.87;
+  m.candidate_source_accuracy = 0.84;
+  auto v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("below the starting model's 90.00 %") != std::string::npos);
+  CHECK(v.reason.find("drift across swaps") != std::string::npos);
+  CHECK(v.reason.find("drops from") == std::string::npos);  // within the served bound
+  MESSAGE(v.reason);
+  m.start_source_accuracy = -1;  // not known: only the served bound, as before
+  CHECK(judge(cfg, m).accepted);
+
+  // A served model above the starting one: the served bound is the tighter and binds.
+  m = good();
+  m.start_source_accuracy = 0.85;
+  m.current_source_accuracy = 0.95;
+  m.candidate_source_accuracy = 0.89;
+  v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("drops from 95.00 % to 89.00 %") != std::string::npos);
+  CHECK(v.reason.find("starting model's") == std::string::npos);
+  m.candidate_source_accuracy = 0.91;
+  v = judge(cfg, m);
+  CHECK(v.accepted);
+  CHECK(v.reason.find("(starting model 85.00 %)") != std::string::npos);
+
+  // Both bounds failed: both reasons are given.
+  m.candidate_source_accuracy = 0.70;
+  v = judge(cfg, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("drops from") != std::string::npos);
+  CHECK(v.reason.find("drift across swaps") != std::string::npos);
+
+  // Exactly at the start bound is allowed (the bound is inclusive, as the served one).
+  m = good();
+  m.start_source_accuracy = 0.90;
+  m.current_source_accuracy = 0.86;
+  m.candidate_source_accuracy = 0.8501;
+  CHECK(judge(cfg, m).accepted);
+}
+
+TEST_CASE("adapt guard source_accuracy is the accuracy measure_guard reports for a network") {
+  const Dataset source = blobs(60, 4), val = blobs(20, 5);
+  model::TsdDnnConfig c;
+  c.n_inputs = k_in;
+  c.n_classes = k_classes;
+  c.seed = 5;
+  model::TsdDnn net(c);
+  FitConfig f = fit_config(32);
+  f.max_epochs = 20;
+  f.lr = 0.01;
+  train_supervised(net, source, f);
+  model::ModelMeta meta;
+  meta.class_names = {"0", "1", "2"};
+  meta.feature_set = "test";
+  const auto file = model::to_model_file(net, meta);
+  auto a = model::network_from_model_file(file);
+  auto b = model::network_from_model_file(file);
+  const auto m = measure_guard(*a, *b, val, val, std::vector<std::int32_t>(val.size(), -1));
+  CHECK(m.start_source_accuracy < 0);  // left for the caller
+  CHECK(source_accuracy(*a, val) == m.current_source_accuracy);
+  CHECK(source_accuracy(*a, val) > 0.9);
+  CHECK(source_accuracy(*a, Dataset{}) == 0.0);
+}

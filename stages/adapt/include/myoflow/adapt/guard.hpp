@@ -1,7 +1,10 @@
 #pragma once
 // The guard an adapted model must pass before the adapt stage publishes it (DESIGN section 6):
 //   - accuracy on the labelled source validation split must not drop by more than max_drop
-//     (absolute, 0.05 = 5 points) against the model in service;
+//     (absolute, 0.05 = 5 points) against the model in service, nor against the starting
+//     (calibration) model: the floor is max(served, start) - max_drop, so the served bound keeps
+//     each step small and the start bound keeps the drops of successive swaps from adding up
+//     (without it, n accepted swaps could lose up to n * max_drop);
 //   - the pseudo-labels must not collapse: on the target windows the online relabeller kept,
 //     the candidate must agree with their pseudo-labels on at least min_agreement of them, and
 //     it must still predict at least min_class_ratio of the classes the current model predicts
@@ -29,6 +32,7 @@ struct GuardConfig {
 
 /// What the guard looks at; measure_guard() fills it from two networks.
 struct GuardMeasures {
+  double start_source_accuracy = -1;  // the starting (calibration) model's; < 0: not known, not used
   double current_source_accuracy = 0;
   double candidate_source_accuracy = 0;
   std::size_t source_windows = 0;
@@ -50,8 +54,13 @@ void check(const GuardConfig& cfg);
 
 GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m);
 
+/// Share of the windows of `d` whose argmax (eval mode) is their label; 0 for an empty set.
+double source_accuracy(model::Network& net, const Dataset& d);
+
 /// Evaluates both networks (eval mode) on the source validation windows and the target windows;
 /// pseudo holds one class index per target window, -1 where not kept.
+/// start_source_accuracy is left unknown (-1): the caller measures the starting model once
+/// (source_accuracy) and sets it.
 GuardMeasures measure_guard(model::Network& current, model::Network& candidate, const Dataset& source_validation,
                             const Examples& target, std::span<const std::int32_t> pseudo);
 
