@@ -245,9 +245,6 @@ int main(int argc, char** argv) {
       pipeline::apply_overrides(g, graph_overrides);
       const std::string bin = runtime::executable_dir();
       if (launch->parsed()) {
-        // --work-dir given: it holds the logs, whatever the graph says (the launcher writes node
-        // logs to settings.log_dir when set, so point it there too).
-        if (!lo.work_dir.empty()) g.log_dir = lo.work_dir;
         lo.work_dir = tool::make_work_dir(lo.work_dir, "myoflow-launch");
         lo.bin_dir = bin;
         const int code = pipeline::launch(g, lo);
