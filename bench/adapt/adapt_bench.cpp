@@ -19,12 +19,12 @@
 
 #include <fmt/format.h>
 
+#include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/threads.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
-#include "myoflow/runtime/npy.hpp"
 #include "myoflow/runtime/process.hpp"
 
 using namespace myoflow;
@@ -44,20 +44,6 @@ std::vector<std::string> split(const std::string& s) {
   std::stringstream ss(s);
   for (std::string w; std::getline(ss, w, ',');) out.push_back(w);
   return out;
-}
-
-adapt::Dataset load(const std::string& dir, const std::string& set, bool labels) {
-  const auto x = runtime::read_npy(dir + "/" + set + ".npy");
-  adapt::Dataset d;
-  const std::size_t n = x.shape.at(0);
-  d.example_size = x.size() / n;
-  d.x.assign(x.values.begin(), x.values.end());
-  d.recording.assign(n, 0);
-  if (labels) {
-    const auto y = runtime::read_npy(dir + "/labels.npy");
-    for (std::size_t i = 0; i < n; ++i) d.y.push_back(static_cast<std::int32_t>(y.values[i]));
-  }
-  return d;
 }
 
 struct Timing {
@@ -135,8 +121,9 @@ int main(int argc, char** argv) {
                "step3 s", "total s", "kept");
     for (const auto& arch : o.archs) {
       const std::string set = arch == "tsd-dnn" ? "tsd" : "spectrogram";
-      const adapt::Dataset source = load(o.source, set, true);
-      const adapt::Dataset target = load(o.target, set, false);
+      // The 3DC gesture ids 0..10 are the class indices.
+      const adapt::Dataset source = adapt::read_extracted(o.source, set).data;
+      const adapt::Examples target = adapt::read_extracted(o.target, set).data;
       // Ours at each thread count (the results are bit-identical; model/threads.hpp).
       Timing ours;
       for (const auto& th : split(o.threads)) {

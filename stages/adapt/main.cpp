@@ -32,6 +32,7 @@
 #include <optional>
 #include <thread>
 
+#include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/guard.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/adapt/store.hpp"
@@ -91,39 +92,10 @@ std::vector<ParamSpec> specs() {
 
 enum Rec : std::uint8_t { rec_feature = 1, rec_prediction = 2, rec_span = 3, rec_adaptation = 4, rec_session = 5 };
 
-std::vector<std::int32_t> classes_of(const model::ModelMeta& meta) {
-  std::vector<std::int32_t> ids;
-  for (const auto& name : meta.class_names) {
-    std::int32_t v = 0;
-    const auto [p, ec] = std::from_chars(name.data(), name.data() + name.size(), v);
-    if (ec != std::errc() || p != name.data() + name.size()) {
-      ids.clear();
-      for (std::size_t i = 0; i < meta.class_names.size(); ++i) ids.push_back(static_cast<std::int32_t>(i));
-      return ids;
-    }
-    ids.push_back(v);
-  }
-  return ids;
-}
-
 // The labelled windows of a folder written by `myoflow extract`, as class indices of `classes`.
 adapt::Dataset load_source(const std::string& dir, const std::string& set, const std::vector<std::int32_t>& classes) {
-  const auto values = read_npy(dir + "/" + set + ".npy");
-  const auto labels = read_npy(dir + "/labels.npy");
-  const auto windows = read_npy(dir + "/windows.npy");
-  const std::size_t n = values.shape.empty() ? 0 : values.shape[0];
-  if (n == 0 || labels.size() != n || windows.size() != 4 * n)
-    throw Error(Exit::data, "{}: {} windows of {}, {} labels and {} window rows", dir, n, set, labels.size(),
-                windows.size() / 4);
-  adapt::Dataset d;
-  d.example_size = values.size() / n;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto it = std::find(classes.begin(), classes.end(), static_cast<std::int32_t>(labels.values[i]));
-    if (it == classes.end()) continue;
-    for (std::size_t j = 0; j < d.example_size; ++j) d.x.push_back(static_cast<float>(values.values[i * d.example_size + j]));
-    d.y.push_back(static_cast<std::int32_t>(it - classes.begin()));
-    d.recording.push_back(static_cast<std::int32_t>(windows.values[4 * i + 1]));
-  }
+  adapt::Extracted e = adapt::read_extracted(dir, set);
+  adapt::Dataset d = adapt::kept(e.data, adapt::class_indices(e.data.y, classes));
   if (d.size() == 0) throw Error(Exit::data, "{}: no window has a label that is one of the model's classes", dir);
   adapt::check(d, classes.size(), dir.c_str());
   return d;
@@ -414,7 +386,7 @@ void run(Node& node) {
     start = model::load(model_path);
   }
   if (start.meta.architecture == "lda") throw Error(Exit::usage, "{} is an LDA; adaptation trains networks", model_path);
-  const std::vector<std::int32_t> classes = classes_of(start.meta);
+  const std::vector<std::int32_t> classes = adapt::class_ids(start.meta);
   const std::string set = start.meta.feature_set;
   const std::uint32_t set_id = features::feature_set_id(set);
   const double hop_s = start.meta.hop_ms > 0 ? start.meta.hop_ms / 1e3 : 0.05;

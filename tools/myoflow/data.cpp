@@ -1,46 +1,30 @@
 #include "data.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <filesystem>
 #include <set>
 
 #include <Eigen/Core>
 
 #include "commands.hpp"
+#include "myoflow/adapt/extracted.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/lda.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
-#include "myoflow/runtime/npy.hpp"
 
 namespace myoflow::tool {
-
-namespace {
-void from_folder(const DataSpec& spec, LoadedData& out, std::vector<float>& x) {
-  const std::string dir = spec.source;
-  const auto values = runtime::read_npy(dir + "/" + spec.features + ".npy");
-  const auto labels = runtime::read_npy(dir + "/labels.npy");
-  const auto windows = runtime::read_npy(dir + "/windows.npy");
-  const std::size_t n = values.shape.empty() ? 0 : values.shape[0];
-  if (labels.size() != n || windows.size() != 4 * n)
-    throw Error(Exit::data, "{}: {} windows of {}, but {} labels and {} window rows", dir, n, spec.features,
-                labels.size(), windows.size() / 4);
-  out.shape.assign(values.shape.begin() + 1, values.shape.end());
-  x.assign(values.values.begin(), values.values.end());
-  for (std::size_t i = 0; i < n; ++i) {
-    out.labels.push_back(static_cast<std::int32_t>(labels.values[i]));
-    out.data.recording.push_back(static_cast<std::int32_t>(windows.values[4 * i + 1]));
-  }
-  out.description = dir;
-}
-}  // namespace
 
 LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes) {
   LoadedData out;
   std::vector<float> x;
   if (std::filesystem::is_directory(spec.source)) {
-    from_folder(spec, out, x);
+    adapt::Extracted e = adapt::read_extracted(spec.source, spec.features);
+    out.shape = std::move(e.shape);
+    x = std::move(e.data.x);
+    out.labels = std::move(e.data.y);
+    out.data.recording = std::move(e.data.recording);
+    out.description = spec.source;
   } else {
     ExtractOptions o;
     o.source = spec.source;
@@ -67,11 +51,7 @@ LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& clas
     for (auto v : found)
       if (v >= 0) ids.push_back(v);
   }
-  out.data.y.resize(out.labels.size());
-  for (std::size_t i = 0; i < out.labels.size(); ++i) {
-    const auto it = std::find(ids.begin(), ids.end(), out.labels[i]);
-    out.data.y[i] = out.labels[i] >= 0 && it != ids.end() ? static_cast<std::int32_t>(it - ids.begin()) : -1;
-  }
+  out.data.y = adapt::class_indices(out.labels, ids);
   adapt::check(static_cast<const adapt::Examples&>(out.data), spec.source.c_str());
   return out;
 }
@@ -85,21 +65,6 @@ DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source
   s.window_ms = meta.window_ms;
   s.hop_ms = meta.hop_ms;
   return s;
-}
-
-std::vector<std::int32_t> classes_of(const model::ModelMeta& meta) {
-  std::vector<std::int32_t> ids;
-  for (const auto& name : meta.class_names) {
-    std::int32_t v = 0;
-    const auto [p, ec] = std::from_chars(name.data(), name.data() + name.size(), v);
-    if (ec != std::errc() || p != name.data() + name.size()) {
-      ids.clear();
-      for (std::size_t i = 0; i < meta.class_names.size(); ++i) ids.push_back(static_cast<std::int32_t>(i));
-      return ids;
-    }
-    ids.push_back(v);
-  }
-  return ids;
 }
 
 adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what) {

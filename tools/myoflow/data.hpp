@@ -37,8 +37,6 @@ LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& clas
 
 /// The DataSpec a model file describes (feature set, filter, window), for `source`.
 DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source);
-/// The gesture ids of a model's classes: its class names when they are all integers, else 0..K-1.
-std::vector<std::int32_t> classes_of(const model::ModelMeta& meta);
 
 /// Windows of `d` whose y >= 0 (the labelled ones), for training; throws Error(data) naming
 /// `what` if none is.

@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "data.hpp"
+#include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/convnet.hpp"
@@ -129,7 +130,7 @@ int run_train(const TrainOptions& o) {
     const model::ModelFile f = model::load(o.init);
     init_meta = f.meta;
     spec = spec_from_model(f.meta, o.data.source);  // the model decides how windows are made
-    classes = classes_of(f.meta);
+    classes = adapt::class_ids(f.meta);
     if (f.meta.architecture != "lda") net = model::network_from_model_file(f);
   }
   const LoadedData d = load_data(spec, classes.empty() ? o.classes : classes);
@@ -176,7 +177,7 @@ int run_adapt(const AdaptOptions& o) {
     throw Error(Exit::usage, "{} is an LDA; adaptation methods train networks (use myoflow train --init to refit)",
                 o.model);
   auto net = model::network_from_model_file(f);
-  const std::vector<std::int32_t> classes = classes_of(f.meta);
+  const std::vector<std::int32_t> classes = adapt::class_ids(f.meta);
   const std::string m = o.method;
   const bool needs_source = m != "adabn" && m != "adabn-last-batch";
   adapt::Dataset source;
