@@ -7,9 +7,8 @@ namespace myoflow::adapt {
 FitResult dann(model::Network& net, const Dataset& source, const Examples& target, const DannConfig& cfg) {
   check(source, net.n_classes(), "dann source");
   check(target, "dann target");
-  const model::IndexSplit split = model::split_indices(source.size(), cfg.fit.validation_fraction, cfg.fit.seed);
-  const Dataset train = select(source, split.train), val = select(source, split.validation);
-  detail::need_windows(train, "dann source");
+  const detail::Split split = detail::split_for_stopping(source, cfg.fit, "dann source");
+  const Dataset& train = split.train;
   detail::need_windows(target, "dann target");
   model::Adam adam = detail::make_adam(net, cfg.fit, cfg.fit.batch);
   detail::Batches src(train, &train.y, cfg.fit.batch), tgt(target, nullptr, cfg.fit.batch);
@@ -50,7 +49,7 @@ FitResult dann(model::Network& net, const Dataset& source, const Examples& targe
       return loss;
     });
   };
-  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : train); };
+  epoch.validate = [&] { return evaluate(net, split.stopping()); };
   return detail::run_epochs(net, adam, cfg.fit, "dann", epoch);
 }
 

@@ -165,6 +165,13 @@ double mean_entropy(model::Network& net, const Examples& e) {
   return e.size() > 0 ? total / static_cast<double>(e.size()) : 0.0;
 }
 
+Split split_for_stopping(const Dataset& d, const FitConfig& cfg, const char* what) {
+  const model::IndexSplit s = model::split_indices(d.size(), cfg.validation_fraction, cfg.seed);
+  Split out{select(d, s.train), select(d, s.validation)};
+  need_windows(out.train, what);
+  return out;
+}
+
 void need_windows(const Examples& e, const char* what) {
   if (e.size() < 2)
     throw Error(Exit::data, "{}: {} window(s); training needs at least 2 (batch normalisation)", what, e.size());

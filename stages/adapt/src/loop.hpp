@@ -102,4 +102,13 @@ std::vector<float> probabilities(model::Network& net, const Examples& e);
 /// Throws Error(data) when a set cannot fill one train-mode batch (batch norm needs 2 rows).
 void need_windows(const Examples& e, const char* what);
 
+/// Labelled windows split for early stopping: a seeded cfg.validation_fraction of them held out.
+struct Split {
+  Dataset train, validation;
+  /// What the stopping metric is measured on: the held-out part, or (fraction 0) the training set.
+  const Dataset& stopping() const noexcept { return validation.size() > 0 ? validation : train; }
+};
+/// Throws as need_windows (naming `what`) when the training part cannot fill a batch.
+Split split_for_stopping(const Dataset& d, const FitConfig& cfg, const char* what);
+
 }  // namespace myoflow::adapt::detail

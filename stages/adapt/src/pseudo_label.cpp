@@ -73,9 +73,8 @@ FitResult scadann_step3(model::Network& net, const Dataset& source, const Datase
     check(d, net.n_classes(), "scadann replay session");
     src = concat(src, d);
   }
-  const model::IndexSplit split = model::split_indices(pseudo_labelled.size(), cfg.fit.validation_fraction, cfg.fit.seed);
-  const Dataset tgt_train = select(pseudo_labelled, split.train), val = select(pseudo_labelled, split.validation);
-  detail::need_windows(tgt_train, "scadann pseudo-labelled target");
+  const detail::Split split = detail::split_for_stopping(pseudo_labelled, cfg.fit, "scadann pseudo-labelled target");
+  const Dataset& tgt_train = split.train;
   model::Adam adam = detail::make_adam(net, cfg.fit, cfg.fit.batch);
   detail::Batches sb(src, &src.y, cfg.fit.batch), tb(tgt_train, &tgt_train.y, cfg.fit.batch);
   const std::size_t k = net.n_classes();
@@ -113,7 +112,7 @@ FitResult scadann_step3(model::Network& net, const Dataset& source, const Datase
       return loss;
     });
   };
-  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : tgt_train); };
+  epoch.validate = [&] { return evaluate(net, split.stopping()); };
   return detail::run_epochs(net, adam, cfg.fit, "scadann step 3", epoch);
 }
 

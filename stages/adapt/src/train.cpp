@@ -37,9 +37,8 @@ Evaluation evaluate(model::Network& net, const Dataset& d) {
 
 FitResult train_supervised(model::Network& net, const Dataset& labelled, const FitConfig& cfg) {
   check(labelled, net.n_classes(), "supervised training data");
-  const model::IndexSplit split = model::split_indices(labelled.size(), cfg.validation_fraction, cfg.seed);
-  const Dataset train = select(labelled, split.train), val = select(labelled, split.validation);
-  detail::need_windows(train, "supervised training split");
+  const detail::Split split = detail::split_for_stopping(labelled, cfg, "supervised training split");
+  const Dataset& train = split.train;
   model::Adam adam = detail::make_adam(net, cfg, cfg.batch);
   detail::Batches batches(train, &train.y, cfg.batch);
   detail::Epoch epoch;
@@ -55,8 +54,7 @@ FitResult train_supervised(model::Network& net, const Dataset& labelled, const F
     }
     return total / static_cast<double>(std::max<std::size_t>(batches.count(), 1));
   };
-  // With no validation split (fraction 0), the training set itself stands in.
-  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : train); };
+  epoch.validate = [&] { return evaluate(net, split.stopping()); };
   return detail::run_epochs(net, adam, cfg, "supervised", epoch);
 }
 

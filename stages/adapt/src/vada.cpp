@@ -20,9 +20,8 @@ void keep_probabilities(const model::Outputs& o, std::vector<float>& out) {
 FitResult vada(model::Network& net, const Dataset& source, const Examples& target, const VadaConfig& cfg) {
   check(source, net.n_classes(), "vada source");
   check(target, "vada target");
-  const model::IndexSplit split = model::split_indices(source.size(), cfg.fit.validation_fraction, cfg.fit.seed);
-  const Dataset train = select(source, split.train), val = select(source, split.validation);
-  detail::need_windows(train, "vada source");
+  const detail::Split split = detail::split_for_stopping(source, cfg.fit, "vada source");
+  const Dataset& train = split.train;
   detail::need_windows(target, "vada target");
   model::Adam adam = detail::make_adam(net, cfg.fit, cfg.fit.batch);
   detail::Batches src(train, &train.y, cfg.fit.batch), tgt(target, nullptr, cfg.fit.batch);
@@ -55,7 +54,7 @@ FitResult vada(model::Network& net, const Dataset& source, const Examples& targe
       return loss;
     });
   };
-  epoch.validate = [&] { return evaluate(net, val.size() > 0 ? val : train); };
+  epoch.validate = [&] { return evaluate(net, split.stopping()); };
   return detail::run_epochs(net, adam, cfg.fit, "vada", epoch);
 }
 
