@@ -4,71 +4,21 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <fstream>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "../support/fixtures.hpp"
+#include "relabel_fixtures.hpp"
 #include "myoflow/relabel/multiple_vote.hpp"
 #include "myoflow/relabel/stability.hpp"
 #include "myoflow/runtime/error.hpp"
 
 using namespace myoflow;
 using namespace myoflow::relabel;
+using namespace myoflow::test;
 
 namespace {
-
-double manifest_parameter(const std::string& key) {
-  std::ifstream f(test::fixtures_dir() + "/relabel/manifest.json");
-  REQUIRE_MESSAGE(f.good(), "cannot open relabel/manifest.json under ", test::fixtures_dir());
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string text = ss.str();
-  const auto params = text.find("\"parameters\"");
-  REQUIRE(params != std::string::npos);
-  const auto at = text.find("\"" + key + "\":", params);
-  REQUIRE(at != std::string::npos);
-  return std::strtod(text.c_str() + at + key.size() + 3, nullptr);
-}
-
-struct FixtureSet {
-  std::size_t n = 0, classes = 0;
-  std::vector<float> probs;
-  std::vector<std::size_t> offsets;
-};
-
-FixtureSet load_set(const std::string& name) {
-  FixtureSet s;
-  const auto p = test::fixture("relabel/" + name + "_probs.npy");
-  REQUIRE(p.shape.size() == 2);
-  s.n = p.shape[0];
-  s.classes = p.shape[1];
-  s.probs.assign(p.values.begin(), p.values.end());
-  const auto o = test::fixture("relabel/" + name + "_offsets.npy");
-  for (double v : o.values) s.offsets.push_back(static_cast<std::size_t>(v));
-  return s;
-}
-
-std::vector<std::int32_t> load_labels(const std::string& file) {
-  const auto a = test::fixture("relabel/" + file);
-  std::vector<std::int32_t> v;
-  for (double x : a.values) v.push_back(static_cast<std::int32_t>(x));
-  return v;
-}
-
-StabilityConfig fixture_config(std::size_t classes, bool look_back) {
-  StabilityConfig cfg;
-  cfg.window = static_cast<std::size_t>(manifest_parameter("W"));
-  cfg.threshold = manifest_parameter(classes == 11 ? "theta_11_classes" : "theta_7_classes");
-  cfg.max_unstable = static_cast<std::size_t>(manifest_parameter("L_same"));
-  cfg.max_unstable_transition = static_cast<std::size_t>(manifest_parameter("L_trans"));
-  cfg.look_back = look_back;
-  cfg.look_back_segments = static_cast<std::size_t>(manifest_parameter("L_back"));
-  cfg.entropy_jump = manifest_parameter("entropy_jump_nats");
-  return cfg;
-}
 
 struct Delays {
   std::vector<std::size_t> decision;      // per decision: decided_at - last
@@ -87,7 +37,7 @@ double quantile(std::vector<std::size_t> v, double q) {
 void check_stream(const std::string& name, bool look_back) {
   const auto set = load_set(name);
   const auto cfg = fixture_config(set.classes, look_back);
-  const auto want = load_labels(name + (look_back ? "_heuristic_lookback.npy" : "_heuristic_no_lookback.npy"));
+  const auto want = load_labels(name + (look_back ? "_heuristic_lookback.npy" : "_heuristic_no_lookback.npy"), set.n);
   REQUIRE(want.size() == set.n);
   StabilityStream stream(set.classes, cfg);
   Delays d;
@@ -140,7 +90,7 @@ void check_stream(const std::string& name, bool look_back) {
 void check_mv(const std::string& name) {
   const auto set = load_set(name);
   const auto h = static_cast<std::size_t>(manifest_parameter("mv_half_window"));
-  const auto want = load_labels(name + "_mv.npy");
+  const auto want = load_labels(name + "_mv.npy", set.n);
   MvStream stream(set.classes, h);
   std::vector<std::int32_t> got_all;
   std::size_t max_delay = 0;
