@@ -99,7 +99,6 @@ std::unique_ptr<model::Network> make_network(const std::string& arch, const std:
   throw Error(Exit::usage, "--arch {} is not one of convnet, tsd-dnn, lda", arch);
 }
 
-namespace {
 Eigen::MatrixXd as_matrix(const adapt::Examples& e) {
   Eigen::MatrixXd X(static_cast<Eigen::Index>(e.size()), static_cast<Eigen::Index>(e.example_size));
   for (std::size_t i = 0; i < e.size(); ++i)
@@ -107,7 +106,6 @@ Eigen::MatrixXd as_matrix(const adapt::Examples& e) {
       X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = e.example(i)[j];
   return X;
 }
-}  // namespace
 
 double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std::size_t classes) {
   const auto lda = model::Lda::fit(as_matrix(train), train.y, classes);

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "myoflow/adapt/dataset.hpp"
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/model/network.hpp"
@@ -46,6 +48,9 @@ adapt::Dataset labelled_only(const adapt::Dataset& d, const char* what);
 /// electrodes x bins); Error(usage) for another architecture or a shape it cannot read.
 std::unique_ptr<model::Network> make_network(const std::string& arch, const std::vector<std::size_t>& shape,
                                              std::size_t classes, std::uint64_t seed);
+
+/// The windows as an (n x example_size) double matrix, what model::Lda fits and predicts on.
+Eigen::MatrixXd as_matrix(const adapt::Examples& e);
 
 /// Accuracy of an LDA fitted on `train` (labelled windows), on `test`.
 double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std::size_t classes);

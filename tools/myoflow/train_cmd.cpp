@@ -7,7 +7,6 @@
 #include <fstream>
 #include <memory>
 
-#include <Eigen/Core>
 #include <fmt/format.h>
 
 #include "commands.hpp"
@@ -140,11 +139,7 @@ int run_train(const TrainOptions& o) {
   model::ModelMeta meta = meta_for(spec, d, classes, o.training_data.empty() ? spec.source : o.training_data,
                                    o.init.empty() ? 1 : init_meta.model_version + 1);
   if (arch == "lda") {
-    Eigen::MatrixXd X(static_cast<Eigen::Index>(labelled.size()), static_cast<Eigen::Index>(labelled.example_size));
-    for (std::size_t i = 0; i < labelled.size(); ++i)
-      for (std::size_t j = 0; j < labelled.example_size; ++j)
-        X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = labelled.example(i)[j];
-    const auto lda = model::Lda::fit(X, labelled.y);
+    const auto lda = model::Lda::fit(as_matrix(labelled), labelled.y);
     if (lda.n_classes() != classes.size())
       throw Error(Exit::data, "{}: {} classes have windows, {} were asked for", spec.source, lda.n_classes(),
                   classes.size());
