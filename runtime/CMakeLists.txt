@@ -6,6 +6,7 @@ file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-udp.xml MYOFLOW_DDS_UDP_XML)
 configure_file(src/dds_config_xml.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/dds_config_xml.hpp @ONLY)
 
 add_library(myoflow_runtime
+  src/crc32.cpp
   src/dds_config.cpp
   src/dds_port.cpp
   src/iox_port.cpp

@@ -1,3 +1,4 @@
+add_subdirectory(record)
 add_subdirectory(ingest)
 add_subdirectory(filter)
 add_subdirectory(features)

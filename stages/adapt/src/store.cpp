@@ -23,16 +23,6 @@ constexpr std::uint16_t format_version = 1;
 constexpr std::size_t file_header = 16, record_header = 16;
 constexpr std::uint32_t record_magic = 0x5253464du;  // "MFSR" little-endian
 
-std::array<std::uint32_t, 256> make_table() noexcept {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) != 0 ? 0xedb88320u ^ (c >> 1) : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
-
 std::uint32_t load32(const std::uint8_t* p) noexcept {
   std::uint32_t v = 0;
   std::memcpy(&v, p, 4);
@@ -71,14 +61,6 @@ std::string stamp() {
 }
 
 }  // namespace
-
-std::uint32_t crc32_ieee(std::uint32_t crc, const void* data, std::size_t n) noexcept {
-  static const std::array<std::uint32_t, 256> table = make_table();
-  const auto* p = static_cast<const std::uint8_t*>(data);
-  crc = ~crc;
-  for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
-  return ~crc;
-}
 
 void RecordReader::take(void* out, std::size_t n) {
   if (left() < n) throw Error(Exit::data, "store record: {} bytes left, {} wanted", left(), n);

@@ -21,9 +21,10 @@ struct NpyArray {
 /// Reads a .npy file. Throws Error(Exit::data) naming the file and what is wrong.
 NpyArray read_npy(const std::string& path);
 
-/// Writes values (C order, of the given shape) as <f4 or <f8. Throws Error on I/O failure.
+/// Writes values (C order, of the given shape) as <f4, <f8, <i4 or <i8. Throws Error on I/O failure.
 void write_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* values);
 void write_npy(const std::string& path, const std::vector<std::size_t>& shape, const double* values);
 void write_npy(const std::string& path, const std::vector<std::size_t>& shape, const std::int32_t* values);
+void write_npy(const std::string& path, const std::vector<std::size_t>& shape, const std::int64_t* values);  // <i8
 
 }  // namespace myoflow::runtime

@@ -26,12 +26,13 @@
 #include <string>
 #include <vector>
 
+#include "myoflow/runtime/crc32.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::adapt {
 
 /// CRC-32 (IEEE 802.3, the zlib/PNG polynomial) of data, continuing from crc (0 to start).
-std::uint32_t crc32_ieee(std::uint32_t crc, const void* data, std::size_t n) noexcept;
+using runtime::crc32_ieee;
 
 /// Thrown by append() when the disk (or the store's quota) is full.
 class StoreFull : public Error {

@@ -1,0 +1,228 @@
+// myoflow-record: writes the messages of up to 7 topics, of any topic types, to a folder of
+// checksummed, append-only recording segments (docs/record.md). A recording of SampleBlocks
+// replays through myoflow-ingest (source=rec:<folder>); every recording is read by
+// `myoflow record info` and exported to .npy or CSV by `myoflow record export`.
+//
+//   myoflow-record in0=raw dir=recordings/today
+//   myoflow-record in0=raw in1=features in1.type=FeatureFrame in2=predictions in2.type=Prediction
+//                  dir=rec fsync=every:1 rotate_mb=64 rotate_s=600    (one command line)
+//
+// Each message is written as it is taken, one write(2) each; fsync= says when it is made durable.
+// A message that cannot be written (disk full) is counted and logged, and recording goes on.
+// The node stops when every input has delivered its end of stream (stop_at_end=true), or on
+// SIGINT/SIGTERM; either way it writes the index and trailer and syncs before exiting.
+
+#include <unistd.h>
+
+#include <ctime>
+#include <functional>
+#include <memory>
+
+#include "myoflow/record/writer.hpp"
+#include "myoflow/runtime/clock.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/node.hpp"
+#include "myoflow/runtime/process.hpp"
+
+using namespace myoflow;
+using namespace myoflow::runtime;
+
+namespace {
+
+// One more than this and a node's StageStats (8 ports, its own stats output among them) would
+// leave an input out.
+constexpr int max_inputs = 7;
+
+std::string type_names() {
+  std::string s;
+  msg::for_each_topic_type([&]<class T>() { s += (s.empty() ? "" : ", ") + std::string(msg::TypeTraits<T>::name); });
+  return s;
+}
+
+std::vector<ParamSpec> specs() {
+  std::vector<ParamSpec> s;
+  for (int i = 0; i < max_inputs; ++i) {
+    const std::string port = fmt::format("in{}", i);
+    auto p = port_params(port, i == 0 ? "raw" : "", fmt::format("topic to record{}", i == 0 ? "" : "; empty: none"),
+                         "in", "$" + port + ".type");
+    for (auto& q : p)
+      if (q.key == port + ".depth") q.default_value = "64";  // the disk's hiccups wait here, not in drops
+    s.insert(s.end(), p.begin(), p.end());
+    s.push_back({port + ".type", "SampleBlock", "type of " + port + ": " + type_names()});
+  }
+  s.push_back({"dir", "recording", "folder of the segments (created if missing)"});
+  s.push_back({"file_name", "rec", "segment name: <dir>/<file_name>-<NNNNNN>.myorec"});
+  s.push_back({"fsync", "interval:1000", "when to fdatasync: none, every:<n messages>, interval:<ms>"});
+  s.push_back({"rotate_mb", "256", "start a new segment before one grows past this many MiB; 0 = never"});
+  s.push_back({"rotate_s", "0", "start a new segment after this many seconds; 0 = never"});
+  s.push_back({"index_every", "256", "messages per index record"});
+  s.push_back({"graph", "", "graph file to copy into each segment's header (its description)"});
+  s.push_back({"stop_at_end", "true", "stop once every input has delivered its end of stream"});
+  return s;
+}
+
+// What the header's description says: who wrote the recording, with which parameters, from which graph.
+std::string description(const Node& node, const std::vector<ParamSpec>& sp) {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  std::string t = fmt::format("writer: myoflow-record\nnode: {}\nstage_id: {}\nhost: {}\npid: {}\nparams:\n", node.name(),
+                              node.stage_id(), host, getpid());
+  for (const auto& s : sp)
+    if (!node.params().str(s.key).empty()) t += fmt::format("  {}: {}\n", s.key, node.params().str(s.key));
+  if (const std::string& g = node.params().str("graph"); !g.empty()) {
+    std::string text;
+    try {
+      text = read_file(g);
+    } catch (const std::exception& e) {
+      throw Error(Exit::usage, "graph={}: cannot read it to describe the recording: {}", g, e.what());
+    }
+    t += fmt::format("graph_file: {}\ngraph: |\n", g);
+    std::size_t start = 0;
+    while (start < text.size()) {
+      const auto end = std::min(text.find('\n', start), text.size());
+      t += "  " + text.substr(start, end - start) + "\n";
+      start = end + 1;
+    }
+  }
+  return t;
+}
+
+std::int64_t realtime_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// The bytes of a message worth keeping: the used prefix of the long arrays; the reader
+// zero-fills the rest (docs/record.md).
+template <class T> std::uint32_t recorded_bytes(const T& m) noexcept {
+  if constexpr (std::is_same_v<T, msg::FeatureFrame>)
+    return static_cast<std::uint32_t>(offsetof(msg::FeatureFrame, values) +
+                                      std::min(m.n_values, msg::max_feature_values) * sizeof(float));
+  else if constexpr (std::is_same_v<T, msg::ModelUpdate>)
+    return static_cast<std::uint32_t>(offsetof(msg::ModelUpdate, payload) +
+                                      std::min<std::uint32_t>(m.byte_length, sizeof m.payload));
+  else
+    return static_cast<std::uint32_t>(sizeof(T));
+}
+
+struct Input {
+  std::string topic;
+  std::function<std::size_t(record::Writer&)> drain;  // takes and writes what is queued; returns how many
+  std::function<std::uint64_t()> gaps;
+  std::uint64_t dropped = 0;  // taken but not written
+  bool ended = false;
+};
+
+void run(Node& node) {
+  const Params& p = node.params();
+  const auto sp = specs();
+  std::vector<record::StreamSpec> streams;
+  std::vector<std::pair<std::string, std::string>> ports;  // port, type
+  for (int i = 0; i < max_inputs; ++i) {
+    const std::string port = fmt::format("in{}", i);
+    if (p.str(port).empty()) continue;
+    const std::string& type = p.str(port + ".type");
+    bool known = false;
+    msg::for_each_topic_type([&]<class T>() {
+      if (type == msg::TypeTraits<T>::name) {
+        known = true;
+        streams.push_back({p.str(port), type, static_cast<std::uint32_t>(sizeof(T)), msg::schema_version});
+      }
+    });
+    if (!known) throw Error(Exit::usage, "{}.type={} is not a topic type; known: {}", port, type, type_names());
+    for (const auto& s : streams)
+      if (&s != &streams.back() && s.topic == p.str(port))
+        throw Error(Exit::usage, "{}={}: that topic is recorded twice", port, p.str(port));
+    ports.emplace_back(port, type);
+  }
+  if (streams.empty()) throw Error(Exit::usage, "nothing to record: give in0=<topic> (and in0.type=, in1=, ...)");
+
+  record::WriterConfig cfg;
+  cfg.dir = p.str("dir");
+  cfg.name = p.str("file_name");
+  cfg.fsync = record::parse_fsync(p.str("fsync"));
+  const double mb = p.real("rotate_mb");
+  if (mb < 0) throw Error(Exit::usage, "rotate_mb={} is negative", mb);
+  cfg.rotate_bytes = static_cast<std::uint64_t>(mb * 1024 * 1024);
+  cfg.rotate_s = p.real("rotate_s");
+  if (cfg.rotate_s < 0) throw Error(Exit::usage, "rotate_s={} is negative", cfg.rotate_s);
+  const auto every = p.integer("index_every");
+  if (every < 1 || every > 65536) throw Error(Exit::usage, "index_every={} is outside 1..65536", every);
+  cfg.index_every = static_cast<std::uint32_t>(every);
+  cfg.text = description(node, sp);
+  record::Writer writer(cfg, streams);
+
+  // One typed drain per input, resolved here once.
+  std::vector<Input> inputs(ports.size());
+  for (std::uint32_t i = 0; i < ports.size(); ++i) {
+    Input& in = inputs[i];
+    in.topic = streams[i].topic;
+    msg::for_each_topic_type([&]<class T>() {
+      if (ports[i].second != msg::TypeTraits<T>::name) return;
+      auto sub = std::make_shared<Subscriber<T>>(node.subscriber<T>(ports[i].first));
+      in.gaps = [sub] { return sub->counters().seq.gaps(); };
+      in.drain = [sub, i, &in](record::Writer& w) -> std::size_t {
+        std::size_t n = 0;
+        while (auto m = sub->take()) {
+          ++n;
+          try {
+            w.append(i, &*m, recorded_bytes(*m), realtime_ns(), m->hdr.seq, m.t_taken_ns());
+          } catch (const Error& e) {
+            ++in.dropped;
+            if ((in.dropped & (in.dropped - 1)) == 0)  // the 1st, 2nd, 4th, ...: loud but bounded
+              log::error("'{}': message seq {} not recorded ({} so far): {}", in.topic, m->hdr.seq, in.dropped, e.what());
+          }
+          if ((m->hdr.flags & msg::flag_end_of_stream) != 0) in.ended = true;
+        }
+        return n;
+      };
+    });
+  }
+  const bool stop_at_end = p.flag("stop_at_end");
+  log::info("recording {} topic(s) to {} (fsync {}, rotate at {} MiB / {} s)", inputs.size(), writer.path(),
+            record::format_fsync(cfg.fsync), mb, cfg.rotate_s);
+  node.ready();
+
+  while (node.running()) {
+    node.wait();
+    for (std::uint32_t i = 0; i < inputs.size(); ++i) {
+      inputs[i].drain(writer);
+      writer.set_losses(i, inputs[i].gaps(), inputs[i].dropped);
+    }
+    try {
+      writer.tick(now_ns());
+    } catch (const Error& e) {
+      log::error("{}", e.what());
+    }
+    if (stop_at_end && std::all_of(inputs.begin(), inputs.end(), [](const Input& in) { return in.ended; })) {
+      log::info("end of stream on every input");
+      node.stop();
+    }
+  }
+  for (std::uint32_t i = 0; i < inputs.size(); ++i) {  // what arrived while stopping
+    inputs[i].drain(writer);
+    writer.set_losses(i, inputs[i].gaps(), inputs[i].dropped);
+  }
+  writer.close();
+  const auto& st = writer.stats();
+  std::uint64_t gaps = 0, dropped = 0;
+  for (const auto& in : inputs) {
+    gaps += in.gaps();
+    dropped += in.dropped;
+  }
+  log::info("recorded {} messages ({} bytes) in {} segment(s), last {}; {} syncs (slowest {:.2f} ms); {} input gaps, "
+            "{} not written", st.messages, st.bytes, st.segments, writer.path(), st.syncs,
+            static_cast<double>(st.max_sync_ns) / 1e6, gaps, dropped);
+  fmt::print("{}: recorded {} messages in {} segment(s) under {}; {} input gaps, {} not written\n", node.name(),
+             st.messages, st.segments, cfg.dir, gaps, dropped);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return run_stage(argc, argv, "myoflow-record", "Records any set of topics to checksummed, append-only segments.",
+                   specs(), run);
+}
