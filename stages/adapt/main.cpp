@@ -508,6 +508,9 @@ void run(Node& node) {
   std::int64_t next_sync = now_ns() + 1'000'000'000;
   std::vector<adapt::Dataset> pending_replay;  // finished sessions, for the replay side once no job runs
 
+  // One line per adaptation for the end-of-stream summary on stdout (the launcher's <node>.out).
+  std::vector<std::string> outcomes;
+  std::string job_what;  // of the running job: what triggered it, on how many windows
   auto start_job = [&](const char* why) {
     if (adapter.busy() || session.windows.size() < min_windows) return false;
     for (auto& d : pending_replay) adapter.add_replay(std::move(d));
@@ -530,6 +533,7 @@ void run(Node& node) {
               "earlier sessions, candidate v{}", jobs, why, p.str("method"), job.rows, session.id,
               std::count_if(job.pseudo.begin(), job.pseudo.end(), [](std::int32_t v) { return v >= 0; }),
               adapter.replay_windows(), job.version);
+    job_what = fmt::format("{} on {} windows", why, job.rows);
     adapter.start(std::move(job));
     return true;
   };
@@ -539,6 +543,7 @@ void run(Node& node) {
     if (r.failed) {
       ++failed;
       log::error("adaptation failed after {:.1f} s: {}; v{} keeps serving", r.seconds, r.error, adapter.version());
+      outcomes.push_back(fmt::format("{}: failed after {:.1f} s: {}", job_what, r.seconds, r.error));
       return;
     }
     const std::uint64_t v = r.candidate.meta.model_version;
@@ -549,6 +554,7 @@ void run(Node& node) {
       std::ofstream(base + ".reason.txt") << r.verdict.reason << "\n" << r.summary << "\n";
       log::warn("guard rejected candidate v{} after {:.1f} s ({}): {}; kept as {}.myom, v{} keeps serving", v, r.seconds,
                 r.summary, r.verdict.reason, base, adapter.version());
+      outcomes.push_back(fmt::format("{}: v{} rejected after {:.1f} s: {}", job_what, v, r.seconds, r.verdict.reason));
       return;
     }
     const std::string path = fmt::format("{}/models/v{}.myom", store_dir, v);
@@ -579,6 +585,8 @@ void run(Node& node) {
     std::move(u).publish();
     log::info("published model v{} ({} bytes) after {:.1f} s ({}): {}{}", v, bytes.size(), r.seconds, r.summary,
               r.verdict.reason, subscribed ? "" : " -- no subscriber now: it loads on the next start");
+    outcomes.push_back(fmt::format("{}: v{} published after {:.1f} s: {}{}", job_what, v, r.seconds, r.verdict.reason,
+                                   subscribed ? "" : " (no subscriber: it serves from the next start)"));
   };
 
   // The live path's latency, from the traces the predictions carry, while an adaptation runs and
@@ -726,6 +734,13 @@ void run(Node& node) {
             "running: p50 {:.1f} us p99 {:.1f} us over {} windows",
             us(infer_compute[0], 0.5), us(infer_compute[0], 0.99), infer_compute[0].count(), us(infer_compute[1], 0.5),
             us(infer_compute[1], 0.99), infer_compute[1].count());
+  fmt::print("{}: {} adaptations ({} published, {} rejected by the guard, {} failed), serving v{}\n", node.name(), jobs,
+             accepted, rejected, failed, adapter.version());
+  for (const auto& o : outcomes) fmt::print("  {}\n", o);
+  fmt::print("  live path (ingest in -> infer out) p50/p99: {:.1f}/{:.1f} us over {} windows with no adaptation running, "
+             "{:.1f}/{:.1f} us over {} with one\n",
+             us(e2e[0], 0.5), us(e2e[0], 0.99), e2e[0].count(), us(e2e[1], 0.5), us(e2e[1], 0.99), e2e[1].count());
+  std::fflush(stdout);
   log::info("end: {} windows, {} predictions, {} spans in the session ({} store failures, {} frames of other sets); "
             "{} adaptations: {} accepted, {} rejected by the guard, {} failed; serving v{}",
             session.windows.size(), session.predictions, session.spans.size(), store_failures, other_sets, jobs, accepted,

@@ -35,7 +35,9 @@ std::vector<ParamSpec> specs() {
   s.push_back({"type", "SampleBlock", "type of the input: SampleBlock, FeatureFrame, Prediction, LabelSpan"});
   s.push_back({"count", "0", "stop after this many messages; 0 = at end of stream or when stopped"});
   s.push_back({"report_s", "1", "seconds between rate lines on stderr; 0 = none"});
-  s.push_back({"dump", "", "FeatureFrame: write what arrived to <dump>/<set>.npy, labels.npy, windows.npy at the end"});
+  s.push_back({"dump", "",
+                "at the end write what arrived: FeatureFrame to <dump>/<set>.npy, labels.npy, windows.npy; Prediction to "
+                "<dump>/predictions.npy (per window: session, window index, model version, label, decision)"});
   s.push_back({"sets", "", "FeatureFrame with dump: names of the feature sets to expect, comma-separated"});
   return s;
 }
@@ -96,6 +98,27 @@ class FrameDump {
   std::uint64_t unknown_ = 0;
 };
 
+// What a Prediction sink keeps when asked to dump: one int32 row per window, so that two sinks of
+// the same windows (a served and a static model) can be compared window by window afterwards.
+class PredictionDump {
+ public:
+  explicit PredictionDump(std::string dir) : dir_(std::move(dir)) {}
+  void add(const msg::Prediction& p) {
+    if (p.n_classes == 0) return;  // the end-of-stream marker
+    rows_.insert(rows_.end(), {static_cast<std::int32_t>(p.hdr.session_id), static_cast<std::int32_t>(p.window_index),
+                               static_cast<std::int32_t>(p.model_version), p.hdr.label, p.gesture});
+  }
+  void write() const {
+    std::filesystem::create_directories(dir_);
+    runtime::write_npy(dir_ + "/predictions.npy", {rows_.size() / 5, 5}, rows_.data());
+    log::info("dumped {} predictions to {}/predictions.npy", rows_.size() / 5, dir_);
+  }
+
+ private:
+  std::string dir_;
+  std::vector<std::int32_t> rows_;
+};
+
 template <msg::Topic T> void run_typed(Node& node) {
   const Params& p = node.params();
   auto in = node.subscriber<T>("in");
@@ -111,10 +134,12 @@ template <msg::Topic T> void run_typed(Node& node) {
   const auto count = static_cast<std::uint64_t>(p.integer("count"));
   const auto report_ns = static_cast<std::int64_t>(p.real("report_s") * 1e9);
   sink::LatencyReport report;
-  std::optional<FrameDump> dump;
+  using Dump = std::conditional_t<std::is_same_v<T, msg::Prediction>, PredictionDump, FrameDump>;
+  std::optional<Dump> dump;
   if (!p.str("dump").empty()) {
-    if constexpr (!std::is_same_v<T, msg::FeatureFrame>) throw Error(Exit::usage, "dump= is for type=FeatureFrame");
-    dump.emplace(p.str("dump"), p.str("sets"));
+    if constexpr (std::is_same_v<T, msg::FeatureFrame>) dump.emplace(p.str("dump"), p.str("sets"));
+    else if constexpr (std::is_same_v<T, msg::Prediction>) dump.emplace(p.str("dump"));
+    else throw Error(Exit::usage, "dump= is for type=FeatureFrame or type=Prediction");
   }
   node.ready();
 
@@ -140,7 +165,7 @@ template <msg::Topic T> void run_typed(Node& node) {
       if constexpr (std::is_same_v<T, msg::Prediction>)
         if (block->n_classes > 0)
           accuracy.record(block->hdr.session_id, block->model_version, block->hdr.label, block->gesture);
-      if constexpr (std::is_same_v<T, msg::FeatureFrame>)
+      if constexpr (std::is_same_v<T, msg::FeatureFrame> || std::is_same_v<T, msg::Prediction>)
         if (dump) dump->add(*block);
       ++window_messages;
       if ((block->hdr.flags & msg::flag_end_of_stream) != 0 || (count > 0 && report.messages() >= count)) {
@@ -168,7 +193,8 @@ template <msg::Topic T> void run_typed(Node& node) {
              report.table(node.name()));
   fmt::print("{}", accuracy.lines());
   std::fflush(stdout);
-  if (dump) dump->write();
+  if constexpr (std::is_same_v<T, msg::FeatureFrame> || std::is_same_v<T, msg::Prediction>)
+    if (dump) dump->write();
 }
 
 void run(Node& node) {

@@ -1,5 +1,6 @@
-// The README's main job, end to end: `myoflow demo` starts RouDi and three stage processes,
-// the stream ends by itself, and the sink's report covers every stage and hop.
+// The README's main job, end to end: `myoflow demo` calibrates, starts RouDi and the
+// self-calibration graph, the stream ends by itself, a model adapted live is swapped in, and the
+// summary compares served and static predictions and covers every stage and hop.
 
 #include <doctest/doctest.h>
 
@@ -11,7 +12,7 @@ using namespace myoflow::runtime;
 
 TEST_SUITE("integration.demo") {
 
-TEST_CASE("myoflow demo calibrates, runs two bundled recordings to their end and reports accuracy and every hop") {
+TEST_CASE("myoflow demo calibrates, streams the bundled test block with a live model swap and reports accuracy and every hop") {
   const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-demo-test").string();
   std::filesystem::create_directories(dir);
   for (const std::string transport : {"iox", "dds"}) {
@@ -19,11 +20,12 @@ TEST_CASE("myoflow demo calibrates, runs two bundled recordings to their end and
     ChildProcess::Options o;
     o.stdout_path = dir + "/demo-" + transport + ".out";
     o.stderr_path = dir + "/demo-" + transport + ".log";
+    // A minute of data (cycle 0 of the test block), an adaptation every 20 s of it: two swaps.
     auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--train-source", "bundled:?split=train&cycles=0,1",
-                                     "--source", "bundled:?split=test&cycles=0&gestures=0-1",
+                                     "--source", "bundled:?split=test&cycles=0", "--policy", "every:20", "--epochs", "2",
                                      "--pace", "x10", "--transport", transport, "--work-dir", dir + "/" + transport},
                                     o);
-    const auto code = demo.wait(120);
+    const auto code = demo.wait(240);
     REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
     CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
     const std::string out = read_file(o.stdout_path);
@@ -37,6 +39,16 @@ TEST_CASE("myoflow demo calibrates, runs two bundled recordings to their end and
     CHECK(out.find("hop      infer -> sink") != std::string::npos);
     CHECK(out.find("accuracy ") != std::string::npos);
     CHECK(out.find("end to end") != std::string::npos);
+    CHECK(out.find("sink_static: ") != std::string::npos);
+    CHECK(out.find("hop      features -> infer_static") != std::string::npos);
+    // Both branches saw every window, and at least one adapted model served some of them.
+    CHECK(out.find("; 0 gaps, 0 out of order, 0 refused\n", out.find("sink_static: ")) != std::string::npos);
+    CHECK(out.find("v2 published after") != std::string::npos);
+    CHECK(out.find("model version 2: ") != std::string::npos);
+    CHECK(out.find("served model against the start model") != std::string::npos);
+    CHECK(out.find("\n  v2 ") != std::string::npos);
+    CHECK(out.find("\n  all ") != std::string::npos);
+    CHECK(out.find("without a static twin") == std::string::npos);
   }
 }
 

@@ -17,8 +17,10 @@ void print_node_outputs(const pipeline::Graph& g, const std::string& work_dir);
 
 struct DemoOptions {
   std::string train_source = "bundled:?split=train";    // calibration: the labelled session
-  std::string source = "bundled:?split=test&cycles=0";  // played through the graph: 11 gestures of 5 s, real EMG
-  std::string features = "tsd";
+  std::string source = "bundled:?split=test";  // the unlabelled session: 4 cycles of 11 gestures of 5 s, real EMG
+  std::string method = "scadann";              // "off": no relabel, no adapt, the start model serves throughout
+  std::string policy = "every:60";             // adapt.policy: every minute of data
+  int epochs = 5;                              // adapt.max_epochs
   std::string transport = "iox";  // of every edge
   std::string pace = "x10";
   double timeout_s = 600;

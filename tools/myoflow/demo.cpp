@@ -1,17 +1,25 @@
-// `myoflow demo`: the main job of the README. Calibrates an LDA on the bundled participant's
-// `train` block (myoflow extract, then myoflow model fit-lda: the classic baseline), then
-// launches the graph (pipeline::launch, as `myoflow launch` does)
-//   ingest (the bundled `test` block) -> filter -> features -> infer (that LDA) -> sink
-// which ends by itself at the end of the stream; the sink prints the accuracy against the
-// recorded gestures and the per-stage, per-hop latency report.
+// `myoflow demo`: the main job of the README, the self-calibration loop on the bundled recording.
+// Calibrates a TSD DNN on the participant's labelled `train` block (myoflow train, and the same
+// windows as the source side: myoflow extract), then launches (pipeline::launch, as `myoflow
+// launch` does)
+//   ingest (the `test` block, unlabelled) -> filter -> features -> infer -> relabel -> adapt -> (model) -> infer
+//                                                             \-> infer_static (the start model, never swapped)
+// which ends by itself at the end of the stream. adapt adapts (SCADANN) every minute of data and
+// publishes each candidate its guard accepts; infer swaps it in between two windows. At the end
+// the served and the static predictions are compared window by window, per served version,
+// against the ground truth the stream carries, beside the per-stage latency report.
+
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 
 #include "commands.hpp"
 #include "myoflow/pipeline/launcher.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/npy.hpp"
 #include "myoflow/runtime/process.hpp"
 
 namespace myoflow::tool {
@@ -38,48 +46,141 @@ void print_node_outputs(const pipeline::Graph& g, const std::string& work_dir) {
 
 namespace {
 
-// The demo graph, written out here rather than read from pipeline/graphs/ so that the demo runs
-// from an installed copy too.
-pipeline::Graph demo_graph(const DemoOptions& o, const std::string& model_file) {
+pipeline::Node node(std::string id, std::string stage, std::vector<std::pair<std::string, std::string>> params) {
+  pipeline::Node n;
+  n.id = std::move(id);
+  n.stage = std::move(stage);
+  for (auto& [k, v] : params) n.params.push_back({k, v, {"myoflow demo", 0, 0}});
+  return n;
+}
+
+// The demo graph, written out here rather than read from pipeline/graphs/ (selfcal.yaml is the
+// same loop) so that the demo runs from an installed copy too. The signal edges are lossless
+// (overflow: block); what adapt reads drops the oldest of a deep queue instead, so the live path
+// never waits for it.
+pipeline::Graph demo_graph(const DemoOptions& o, const std::string& dir) {
   const std::string t = o.transport;
-  auto node = [](std::string id, std::vector<std::pair<std::string, std::string>> params) {
-    pipeline::Node n;
-    n.id = id;
-    n.stage = id;
-    for (auto& [k, v] : params) n.params.push_back({k, v, {"myoflow demo", 0, 0}});
-    return n;
-  };
+  const std::string model = dir + "/start.myom";
+  const bool adapting = o.method != "off";
+  // Cyclone cannot block a publisher over shared memory (the checker says so): over dds the
+  // signal edges are deep queues instead.
+  const std::string signal_overflow = t == "iox" ? "block" : "drop-oldest";
   pipeline::Graph g;
   g.name = "demo";
   g.file = "myoflow demo";
-  g.nodes = {
-      node("sink", {{"in", "predictions"}, {"in.transport", t}, {"in.depth", "64"}, {"type", "Prediction"}}),
-      node("infer", {{"in", "features"}, {"in.transport", t}, {"out", "predictions"}, {"out.transport", t},
-                     {"model_file", model_file}, {"wait_for_subscribers_s", "10"}}),
-      node("features", {{"in", "filtered"}, {"in.transport", t}, {"out", "features"}, {"out.transport", t},
-                        {"sets", o.features}, {"wait_for_subscribers_s", "10"}}),
-      node("filter", {{"in", "raw"}, {"in.transport", t}, {"out", "filtered"}, {"out.transport", t},
-                      {"wait_for_subscribers_s", "10"}}),
-      node("ingest", {{"source", o.source}, {"out", "raw"}, {"out.transport", t}, {"pace", o.pace}}),
-  };
+  g.nodes.push_back(node("sink", "sink", {{"in", "predictions"}, {"in.transport", t}, {"in.depth", "256"},
+                                          {"type", "Prediction"}, {"dump", dir + "/served"}}));
+  if (adapting) {
+    g.nodes.push_back(node("sink_static", "sink", {{"in", "predictions_static"}, {"in.transport", t}, {"in.depth", "256"},
+                                                   {"type", "Prediction"}, {"report_s", "0"}, {"dump", dir + "/static"}}));
+    pipeline::Node a = node("adapt", "adapt",
+                            {{"features", "features"}, {"features.transport", t}, {"features.depth", "256"},
+                             {"predictions", "predictions"}, {"predictions.transport", t}, {"predictions.depth", "256"},
+                             {"labels", "labels"}, {"labels.transport", t}, {"labels.depth", "256"},
+                             {"model", "model"}, {"model.transport", t}, {"source", dir + "/source"},
+                             {"model_file", model}, {"store", dir + "/store"}, {"method", o.method},
+                             {"policy", o.policy}, {"max_epochs", std::to_string(o.epochs)}});
+    a.respawn = "on-failure";  // it resumes from its store
+    a.required = false;        // the live path goes on without it
+    g.nodes.push_back(a);
+    g.nodes.push_back(node("relabel", "relabel", {{"in", "predictions"}, {"in.transport", t}, {"in.depth", "256"},
+                                                  {"out", "labels"}, {"out.transport", t}, {"method", "heuristic"},
+                                                  {"look_back", "true"}, {"wait_for_subscribers_s", "10"}}));
+    g.nodes.push_back(node("infer_static", "infer",
+                           {{"in", "features"}, {"in.transport", t}, {"in.depth", "256"}, {"out", "predictions_static"},
+                            {"out.transport", t}, {"model", "model_static"}, {"model.transport", t},
+                            {"model_file", model}, {"wait_for_subscribers_s", "10"}}));
+  }
+  g.nodes.push_back(node("infer", "infer", {{"in", "features"}, {"in.transport", t}, {"in.depth", "256"},
+                                            {"out", "predictions"}, {"out.transport", t}, {"model", "model"},
+                                            {"model.transport", t}, {"model_file", model},
+                                            {"wait_for_subscribers_s", "10"}}));
+  g.nodes.push_back(node("features", "features", {{"in", "filtered"}, {"in.transport", t}, {"in.depth", "64"},
+                                                  {"in.overflow", signal_overflow}, {"out", "features"}, {"out.transport", t},
+                                                  {"sets", "tsd"}, {"wait_for_subscribers_s", "10"}}));
+  g.nodes.push_back(node("filter", "filter", {{"in", "raw"}, {"in.transport", t}, {"in.depth", "64"},
+                                              {"in.overflow", signal_overflow}, {"out", "filtered"}, {"out.transport", t},
+                                              {"out.depth", "64"}, {"out.overflow", signal_overflow},
+                                              {"wait_for_subscribers_s", "10"}}));
+  g.nodes.push_back(node("ingest", "ingest", {{"source", o.source}, {"out", "raw"}, {"out.transport", t},
+                                              {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", o.pace}}));
   return g;
 }
+
+// A sink's predictions.npy: per window session, window index, model version, label, decision.
+struct Served {
+  std::int64_t version;
+  std::int32_t label, decision;
+};
+std::map<std::pair<std::int64_t, std::int64_t>, Served> read_predictions(const std::string& path) {
+  const NpyArray a = read_npy(path);
+  if (a.shape.size() != 2 || a.shape[1] != 5) throw Error(Exit::data, "{}: expected an n x 5 array", path);
+  std::map<std::pair<std::int64_t, std::int64_t>, Served> out;
+  for (std::size_t i = 0; i < a.shape[0]; ++i)
+    out[{static_cast<std::int64_t>(a.at({i, 0})), static_cast<std::int64_t>(a.at({i, 1}))}] =
+        Served{static_cast<std::int64_t>(a.at({i, 2})), static_cast<std::int32_t>(a.at({i, 3})),
+               static_cast<std::int32_t>(a.at({i, 4}))};
+  return out;
+}
+
+// Served against static on the same windows, per served version: what each swap changed.
+void print_comparison(const std::string& dir) {
+  const auto served = read_predictions(dir + "/served/predictions.npy");
+  const auto fixed = read_predictions(dir + "/static/predictions.npy");
+  struct Row {
+    std::uint64_t windows = 0, labelled = 0, served_right = 0, static_right = 0;
+  };
+  std::map<std::int64_t, Row> rows;
+  Row all;
+  std::uint64_t unmatched = 0;
+  for (const auto& [key, s] : served) {
+    const auto f = fixed.find(key);
+    if (f == fixed.end()) {
+      ++unmatched;
+      continue;
+    }
+    for (Row* r : {&rows[s.version], &all}) {
+      ++r->windows;
+      if (s.label < 0) continue;
+      ++r->labelled;
+      r->served_right += s.decision == s.label;
+      r->static_right += f->second.decision == s.label;
+    }
+  }
+  auto pct = [](std::uint64_t n, std::uint64_t d) { return d ? 100.0 * static_cast<double>(n) / static_cast<double>(d) : 0.0; };
+  fmt::print("\nself-calibration: served model against the start model on the same windows (ground truth from the stream)\n");
+  fmt::print("  {:<14} {:>8} {:>10} {:>10} {:>8}\n", "served by", "windows", "served %", "static %", "delta");
+  auto line = [&](const std::string& name, const Row& r) {
+    const double a = pct(r.served_right, r.labelled), b = pct(r.static_right, r.labelled);
+    fmt::print("  {:<14} {:>8} {:>10.2f} {:>10.2f} {:>+8.2f}\n", name, r.windows, a, b, a - b);
+  };
+  for (const auto& [v, r] : rows) line(fmt::format("v{}{}", v, v == 1 ? " (start)" : ""), r);
+  line("all", all);
+  if (unmatched > 0 || served.size() != fixed.size())
+    fmt::print("  {} served windows without a static twin ({} served, {} static): a window was lost on one branch\n",
+               unmatched, served.size(), fixed.size());
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
 }  // namespace
 
 int run_demo(const DemoOptions& o) {
   if (o.transport != "iox" && o.transport != "dds")
     throw Error(Exit::usage, "--transport {} is not one of iox, dds", o.transport);
+  if (o.epochs < 1) throw Error(Exit::usage, "--epochs {} must be at least 1", o.epochs);
   const std::string dir = make_work_dir(o.work_dir, "myoflow-demo");
   const std::string bin = executable_dir();
-  // Calibration: features of the labelled session, and an LDA on them.
-  for (const auto& [name, argv] : std::vector<std::pair<std::string, std::vector<std::string>>>{
-           {"calibrate-extract",
-            {bin + "/myoflow", "extract", "--source", o.train_source, "--features", o.features, "--out", dir + "/train"}},
-           {"calibrate-fit",
-            {bin + "/myoflow", "model", "fit-lda", "--features", dir + "/train/" + o.features + ".npy", "--labels",
-             dir + "/train/labels.npy", "--feature-set", o.features, "--training-data", o.train_source, "--out",
-             dir + "/lda.myom"}}}) {
+  // Calibration: a TSD DNN on the labelled session, and the same windows as adapt's source side.
+  std::vector<std::pair<std::string, std::vector<std::string>>> steps = {
+      {"calibrate-train",
+       {bin + "/myoflow", "train", "--source", o.train_source, "--features", "tsd", "--arch", "tsd-dnn", "--out",
+        dir + "/start.myom"}}};
+  if (o.method != "off")
+    steps.push_back({"calibrate-extract",
+                     {bin + "/myoflow", "extract", "--source", o.train_source, "--features", "tsd", "--out",
+                      dir + "/source"}});
+  for (const auto& [name, argv] : steps) {
     ChildProcess::Options po;
     po.stdout_path = dir + "/" + name + ".out";
     po.stderr_path = dir + "/" + name + ".log";
@@ -88,15 +189,17 @@ int run_demo(const DemoOptions& o) {
     if (!code || *code != 0)
       throw Error(Exit::software, "calibration step '{}' failed; its log:\n{}", name, read_file(po.stderr_path));
     const std::string out = read_file(po.stdout_path);
-    log::info("{}", out.substr(0, out.find('\n')));
+    log::info("{}", name == "calibrate-train" ? out.substr(out.rfind('\n', out.size() - 2) + 1) : first_line(out));
   }
-  const auto g = demo_graph(o, dir + "/lda.myom");
+  const auto g = demo_graph(o, dir);
   pipeline::LaunchOptions lo;
   lo.bin_dir = bin;
   lo.work_dir = dir;
   lo.timeout_s = o.timeout_s;
+  lo.quiet = isatty(STDOUT_FILENO) == 0;  // the live view on a terminal; in a log, only the summary
   const int code = pipeline::launch(g, lo);
   print_node_outputs(g, dir);
+  if (code == 0 && o.method != "off") print_comparison(dir);
   return code;
 }
 

@@ -21,11 +21,18 @@ int main(int argc, char** argv) {
 
   tool::DemoOptions demo;
   auto* demo_cmd = app.add_subcommand(
-      "demo", "calibrate an LDA on the bundled recording's train block, run ingest -> filter -> features -> infer -> sink "
-              "on its test block, print accuracy and latency");
-  demo_cmd->add_option("--train-source", demo.train_source, "labelled data the LDA is fitted on")->capture_default_str();
-  demo_cmd->add_option("--source", demo.source, "source URI of the ingest stage")->capture_default_str();
-  demo_cmd->add_option("--features", demo.features, "feature set")->capture_default_str();
+      "demo", "calibrate a TSD DNN on the bundled recording's train block, stream its test block unlabelled through "
+              "ingest -> filter -> features -> infer -> relabel -> adapt with live model swaps, print served vs static "
+              "accuracy and latency");
+  demo_cmd->add_option("--train-source", demo.train_source, "labelled data the start model is trained on")
+      ->capture_default_str();
+  demo_cmd->add_option("--source", demo.source, "source URI of the ingest stage (the unlabelled session)")
+      ->capture_default_str();
+  demo_cmd->add_option("--method", demo.method, "adaptation method: scadann, dann, mv, adabn, or off (the start model serves throughout)")
+      ->capture_default_str();
+  demo_cmd->add_option("--policy", demo.policy, "when adapt adapts: every:<s of data>, session, end, command")
+      ->capture_default_str();
+  demo_cmd->add_option("--epochs", demo.epochs, "epochs per training phase of an adaptation")->capture_default_str();
   demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
       ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
