@@ -36,6 +36,22 @@ set_target_properties(myoflow_integration_tests PROPERTIES
 doctest_discover_tests(myoflow_integration_tests TEST_PREFIX "integration: "
   PROPERTIES TIMEOUT 300 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}" FIXTURES_REQUIRED plugin_built)
 
+# Fault tests: kill a stage, RouDi, adapt or the launcher mid-run; a slow subscriber; a soak of
+# the whole graph (MYOFLOW_SOAK_S seconds, default 60). Isolated like the integration tests.
+add_executable(myoflow-fault-probe fault/probe.cpp)
+target_link_libraries(myoflow-fault-probe PRIVATE myoflow::runtime)
+myoflow_warnings(myoflow-fault-probe)
+file(GLOB MYOFLOW_FAULT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fault/*_test.cpp)
+add_executable(myoflow_fault_tests main.cpp ${MYOFLOW_FAULT_TESTS})
+target_link_libraries(myoflow_fault_tests PRIVATE doctest::doctest myoflow::runtime)
+target_compile_definitions(myoflow_fault_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+myoflow_warnings(myoflow_fault_tests)
+add_dependencies(myoflow_fault_tests myoflow-fault-probe myoflow myoflow-ingest myoflow-filter myoflow-features
+                 myoflow-infer myoflow-sink myoflow-relabel myoflow-adapt)
+set_target_properties(myoflow_fault_tests PROPERTIES CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
+doctest_discover_tests(myoflow_fault_tests TEST_PREFIX "fault: "
+  PROPERTIES TIMEOUT 180 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
 add_test(NAME "plugin: the example plug-in builds against the installed package"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin/build_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${MYOFLOW_PLUGIN_SCRATCH})
@@ -44,7 +60,7 @@ set_tests_properties("plugin: the example plug-in builds against the installed p
 
 # doctest names become ctest names and filters: a ';' or '[' in one silently runs no test.
 add_test(NAME "lint: no test name holds a character that breaks ctest"
-         COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration")
+         COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration ${CMAKE_CURRENT_SOURCE_DIR}/fault")
 
 # The conformance harness a plug-in author uses, run on a built-in against the reference fixtures.
 add_test(NAME "tool: myoflow features check passes htd against the LibEMG fixture and fails a wrong set"

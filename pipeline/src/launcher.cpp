@@ -231,10 +231,16 @@ int launch(const Graph& given, const LaunchOptions& o) {
   const std::string state = state_path(g, host);
   remove_stale(state);
   const bool roudi_up = runtime::roudi_running();
-  if (!roudi_up)
+  if (!roudi_up) {
     if (const auto removed = remove_stale_iceoryx_files(); !removed.empty())
       log::warn("removed {} stale iceoryx socket/lock file(s) of killed processes from /tmp (e.g. {})", removed.size(),
                 removed.front());
+    if (const auto removed = remove_stale_roudi_files(); !removed.empty()) {
+      std::string all;
+      for (const auto& r : removed) all += (all.empty() ? "" : ", ") + r;
+      log::warn("removed what a killed RouDi left (shared-memory segments, socket, locks): {}", all);
+    }
+  }
   const PreflightResult pre = preflight({&g, &checked, host, roudi_up});
   report(pre, o.quiet);
   if (!pre.ok())
@@ -283,7 +289,8 @@ int launch(const Graph& given, const LaunchOptions& o) {
     const std::uint16_t id = next_id++;
     if (n->host == host) nodes.push_back({n, id, {}, 0, {}, false});
   }
-  const pid_t roudi_pid = roudi.pid();
+  pid_t roudi_pid = roudi.pid();
+  int roudi_restarts = 0;
   auto save_state = [&] {
     std::vector<std::pair<std::string, pid_t>> pids;
     for (const auto& r : nodes)
@@ -325,6 +332,39 @@ int launch(const Graph& given, const LaunchOptions& o) {
       b->state = *r.exit_code == 0 ? "exited" : "failed";
     }
   };
+  // RouDi we started died: iceoryx 2.0 clients never reconnect (and a new RouDi's clients never
+  // meet the old ones), so every node still running is stopped and started again, downstream
+  // first, against a new RouDi. A source starts its stream again. Returns false after 3 times.
+  auto restart_roudi = [&](int died) {
+    log::error("RouDi (pid {}) died ({}); iceoryx 2.0 cannot reconnect its clients: restarting RouDi and every running "
+               "node ({} of 3)", roudi_pid, died > 128 ? fmt::format("killed by signal {}", died - 128)
+                                                       : fmt::format("exit code {}", died), roudi_restarts + 1);
+    view.interrupted();
+    if (++roudi_restarts > 3) return false;
+    for (auto it = nodes.rbegin(); it != nodes.rend(); ++it)
+      if (!it->done) it->process.signal(SIGTERM);
+    for (auto& r : nodes)
+      if (!r.done && !r.process.wait(5)) r.process.stop(0);
+    monitor.stop();
+    if (const auto removed = remove_stale_iceoryx_files(); !removed.empty())
+      log::warn("removed {} iceoryx socket/lock file(s) the stopped nodes left in /tmp", removed.size());
+    roudi = runtime::Roudi::start(pre.pools, log_dir);
+    roudi_pid = roudi.pid();
+    log::info("started a new RouDi (pid {}, log {})", roudi_pid, roudi.log_path());
+    if (!o.quiet) {
+      try {
+        monitor = StatusMonitor::start(g.dds_domain, dds_stats);
+      } catch (const Error& e) {
+        log::warn("no live view: {}", e.what());
+      }
+    }
+    for (auto& r : nodes)
+      if (!r.done) {
+        ++r.restarts;
+        start(r);
+      }
+    return true;
+  };
   auto stop_all = [&](const char* why) {
     log::info("stopping the graph: {}", why);
     view.interrupted();
@@ -355,6 +395,15 @@ int launch(const Graph& given, const LaunchOptions& o) {
         worst = std::max(worst, static_cast<int>(Exit::unavailable));
         break;
       }
+      if (roudi_pid > 0)
+        if (const auto died = roudi.exited()) {
+          if (!restart_roudi(*died)) {
+            stop_all("RouDi died a fourth time");
+            worst = std::max(worst, static_cast<int>(Exit::tempfail));
+            break;
+          }
+          continue;
+        }
       for (auto& r : nodes) {
         if (r.done) continue;
         const auto code = r.process.wait(0);

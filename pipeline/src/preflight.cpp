@@ -1,5 +1,7 @@
 #include "myoflow/pipeline/preflight.hpp"
 
+#include <grp.h>
+
 #include <signal.h>
 #include <unistd.h>
 #include <sys/statvfs.h>
@@ -257,6 +259,24 @@ std::vector<std::string> remove_stale_iceoryx_files(const std::string& tmp_dir) 
     if (alive(static_cast<pid_t>(std::stol(m[1].str())))) continue;
     if (std::filesystem::remove(e.path(), ec)) removed.push_back(e.path().string());
   }
+  return removed;
+}
+
+std::vector<std::string> remove_stale_roudi_files(const std::string& shm_dir, const std::string& tmp_dir) {
+  std::vector<std::string> removed;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {  // a RouDi still starting or stopping
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream comm(e.path() / "comm");
+    std::string name;
+    if (std::getline(comm, name) && name == "iox-roudi") return removed;
+  }
+  std::vector<std::string> paths = {shm_dir + "/iceoryx_mgmt", tmp_dir + "/roudi", tmp_dir + "/roudi.lock",
+                                    tmp_dir + "/iox-unique-roudi.lock"};
+  if (const group* gr = getgrgid(getegid()); gr != nullptr) paths.push_back(shm_dir + "/" + gr->gr_name);
+  for (const auto& p : paths)
+    if (std::filesystem::remove(p, ec)) removed.push_back(p);
   return removed;
 }
 

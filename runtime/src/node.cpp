@@ -148,8 +148,19 @@ void Node::wait(std::int64_t timeout_ns) {
     publish_stats(running() ? 1 : 2);
     next_stats_ns_ += 1'000'000'000 * (1 + (now - next_stats_ns_) / 1'000'000'000);
   }
+  if (transport_.has_iox() && !roudi_lost_ && now >= next_roudi_check_ns_) {
+    next_roudi_check_ns_ = now + 500'000'000;
+    if (transport_.roudi_lost()) {
+      roudi_lost_ = true;
+      log::error("RouDi is gone (no answer on /tmp/roudi, or a new RouDi replaced the one this node registered with); "
+                 "iceoryx 2.0 cannot reconnect: stopping, exit code {} so that the launcher starts this node again",
+                 static_cast<int>(Exit::tempfail));
+      stop();
+    }
+  }
   if (!running()) return;
   if (stats_on_) timeout_ns = std::min(timeout_ns, next_stats_ns_ - now);
+  if (transport_.has_iox()) timeout_ns = std::min(timeout_ns, std::max<std::int64_t>(0, next_roudi_check_ns_ - now));
   transport_.wait(timeout_ns);
 }
 
@@ -199,10 +210,13 @@ int run_stage(int argc, char** argv, std::string_view stage, std::string_view su
     }
   }
   try {
+    bool roudi_lost = false;
     {
       Node node(stage, specs, words);
       body(node);
+      roudi_lost = node.roudi_lost();
     }
+    if (roudi_lost) return static_cast<int>(Exit::tempfail);
     log::info("stopped cleanly");
     return 0;
   } catch (const Error& e) {

@@ -1,6 +1,7 @@
 #include "myoflow/runtime/roudi.hpp"
 
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -25,6 +26,17 @@ bool roudi_running() noexcept {
   const bool up = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
   close(fd);
   return up;
+}
+
+std::uint64_t roudi_identity() noexcept {
+  struct stat st {};
+  if (::stat("/tmp/roudi", &st) != 0) return 0;
+  const std::uint64_t id = (static_cast<std::uint64_t>(st.st_dev) << 40) ^ static_cast<std::uint64_t>(st.st_ino);
+  // stat before and after the probe: a RouDi that replaced the socket in between is not ours either.
+  if (!roudi_running()) return 0;
+  struct stat again {};
+  if (::stat("/tmp/roudi", &again) != 0 || again.st_ino != st.st_ino || again.st_dev != st.st_dev) return 0;
+  return id == 0 ? 1 : id;
 }
 
 Roudi Roudi::start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s) {

@@ -24,6 +24,11 @@ SeqTracker::Result SeqTracker::observe(std::uint32_t stream_id, std::uint64_t se
   if (seq >= slot->next) {
     r.missing = seq - slot->next;
     gaps_ += r.missing;
+  } else if (seq == 0) {
+    r.restarted = true;
+    r.missing = 1;
+    ++gaps_;
+    ++restarts_;
   } else {
     r.out_of_order = true;
     ++out_of_order_;

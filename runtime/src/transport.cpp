@@ -71,8 +71,11 @@ const void* detail::SubscriberCore::take() noexcept {
     }
     // A stream's first message says nothing about loss, unless the transport knows its queue
     // overflowed: then everything before it, from seq 0, was dropped here.
-    if (const auto r = counters->seq.observe(h->stream_id, h->seq); r.first && h->seq > 0 && port->lost_messages())
-      counters->seq.add_missing(h->seq);
+    const auto r = counters->seq.observe(h->stream_id, h->seq);
+    if (r.first && h->seq > 0 && port->lost_messages()) counters->seq.add_missing(h->seq);
+    if (r.restarted)  // rare: a publisher was killed and started again
+      log::warn("topic '{}': stream {} starts again at seq 0, its publisher restarted: counted as a gap ({} restart(s))",
+                counters->topic, h->stream_id, counters->seq.restarts());
     ++counters->messages;
     return p;
   }
@@ -96,6 +99,7 @@ Transport::Transport(Options opts) : impl_(std::make_unique<Impl>()) {
     warned = true;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
+  impl_->roudi_id = roudi_identity();
   iox_set_loglevel(Iceoryx_LogLevel_Warn);  // before init; iceoryx's default also prints debug lines
   if (impl_->opts.runtime_name.empty() || impl_->opts.runtime_name.size() > 100)
     throw Error(Exit::usage, "iceoryx runtime name '{}' must have 1..100 characters", impl_->opts.runtime_name);
@@ -121,6 +125,8 @@ Transport::~Transport() {
 }
 
 bool Transport::has_iox() const noexcept { return impl_->iox; }
+
+bool Transport::roudi_lost() const noexcept { return impl_->iox && roudi_identity() != impl_->roudi_id; }
 
 dds_entity_t Transport::Impl::dds_participant() {
   std::call_once(dds_once, [this] {

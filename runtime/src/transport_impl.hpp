@@ -17,6 +17,7 @@ namespace myoflow::runtime {
 struct Transport::Impl {
   Options opts;
   bool iox = false;  // iceoryx runtime initialised
+  std::uint64_t roudi_id = 0;  // roudi_identity() of the RouDi we registered with
   int blocking_publishers = 0;  // iox publishers with overflow=block
   iox_ws_storage_t ws_storage{};
   iox_ws_t ws = nullptr;

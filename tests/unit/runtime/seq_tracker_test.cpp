@@ -21,15 +21,28 @@ TEST_CASE("a jump from 9 to 13 counts 3 missing messages") {
   CHECK(t.gaps() == 3);
 }
 
-TEST_CASE("a duplicate or a restarted source is out of order, not a gap") {
+TEST_CASE("a duplicate is out of order, not a gap") {
   SeqTracker t;
   t.observe(1, 5);
   t.observe(1, 6);
   CHECK(t.observe(1, 6).out_of_order);
-  CHECK(t.observe(1, 0).out_of_order);  // the publisher restarted
-  CHECK(t.observe(1, 1).missing == 0);  // and is followed from there
+  CHECK(t.observe(1, 3).out_of_order);
   CHECK(t.out_of_order() == 2);
   CHECK(t.gaps() == 0);
+}
+
+TEST_CASE("a publisher that restarts at seq 0 counts one restart and one gap, and is followed from there") {
+  SeqTracker t;
+  t.observe(1, 5);
+  t.observe(1, 6);
+  const auto r = t.observe(1, 0);  // a killed stage, respawned
+  CHECK(r.restarted);
+  CHECK_FALSE(r.out_of_order);
+  CHECK(r.missing == 1);
+  CHECK(t.observe(1, 1).missing == 0);
+  CHECK(t.restarts() == 1);
+  CHECK(t.gaps() == 1);
+  CHECK(t.out_of_order() == 0);
 }
 
 TEST_CASE("streams are tracked apart") {

@@ -73,4 +73,12 @@ std::uint64_t shm_free_bytes();
 /// /tmp (myoflow_<node>_<pid>, iceoryx_rt_<pid>_<ns>, whose pid no longer runs). Returns what it removed.
 std::vector<std::string> remove_stale_iceoryx_files(const std::string& tmp_dir = "/tmp");
 
+/// With no RouDi answering and no iox-roudi process running: removes what a killed RouDi left,
+/// its shared-memory segments (/dev/shm/iceoryx_mgmt, /dev/shm/<our group>) and its socket and
+/// lock files (/tmp/roudi, /tmp/roudi.lock, /tmp/iox-unique-roudi.lock). A new RouDi would reuse
+/// them silently; removing them first lets the launch say what an earlier crash left. Returns
+/// what it removed.
+std::vector<std::string> remove_stale_roudi_files(const std::string& shm_dir = "/dev/shm",
+                                                  const std::string& tmp_dir = "/tmp");
+
 }  // namespace myoflow::pipeline

@@ -15,6 +15,7 @@ enum class Exit : int {
   usage = 64,         // bad parameters or command line
   data = 65,          // input data unusable
   unavailable = 69,   // a service is missing: RouDi not running, DDS domain not creatable
+  tempfail = 75,      // a service went away mid-run (RouDi died): start this process again
   software = 70,      // internal error: a bug
   config = 78,        // configuration inconsistent, e.g. a type larger than the shared-memory pools
 };

@@ -8,6 +8,9 @@
 // Every node also publishes StageStats once a second (topic `stats`; stats= turns it off),
 // counts seq gaps on each input, and stamps its trace entry on each output. SIGINT and SIGTERM
 // are taken by a dedicated thread (never in a handler), which stops the loop and wakes wait().
+// wait() also notices, within half a second, that the RouDi this node registered with died or
+// was replaced (iceoryx 2.0 cannot reconnect): it logs so, stops the loop, and the process exits
+// with Exit::tempfail (75) so that its supervisor starts it again against the new RouDi.
 // A stage's main is a call to run_stage().
 
 #include <atomic>
@@ -60,6 +63,8 @@ class Node {
   void stop() noexcept;
   /// Waits up to timeout_ns for input; publishes StageStats when one is due.
   void wait(std::int64_t timeout_ns = 100'000'000);
+  /// The RouDi we registered with is gone: the loop was stopped and run_stage exits with 75.
+  bool roudi_lost() const noexcept { return roudi_lost_; }
 
  private:
   struct SignalMask {  // blocks SIGINT/SIGTERM before any thread (ours, iceoryx's, Cyclone's) exists
@@ -82,6 +87,8 @@ class Node {
   std::string stats_topic_;
   std::int64_t start_ns_ = 0;
   std::int64_t next_stats_ns_ = 0;
+  std::int64_t next_roudi_check_ns_ = 0;
+  bool roudi_lost_ = false;
 };
 
 /// A stage's main(): `--help` prints the parameters; errors become a log line and an Exit code.

@@ -2,6 +2,8 @@
 // Starting and stopping the iceoryx daemon RouDi, for the tool, the benchmarks and the tests.
 // One RouDi serves one /tmp + /dev/shm namespace; a second one on the same machine aborts.
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "myoflow/runtime/process.hpp"
@@ -11,6 +13,11 @@ namespace myoflow::runtime {
 
 /// True if a RouDi answers on this machine's /tmp/roudi socket. Does not disturb it.
 bool roudi_running() noexcept;
+
+/// Which RouDi answers: the identity (device, inode) of the /tmp/roudi socket it bound, or 0 if
+/// none answers. A RouDi started after another died binds a new socket, so a process can tell
+/// "my RouDi is gone" (iceoryx 2.0 clients never reconnect) from "a RouDi runs".
+std::uint64_t roudi_identity() noexcept;
 
 class Roudi {
  public:
@@ -30,6 +37,8 @@ class Roudi {
   void stop(bool settle = true) noexcept;
   const std::string& log_path() const noexcept { return log_path_; }
   pid_t pid() const noexcept { return process_.pid(); }  // -1 when not started here
+  /// Started here and exited (killed, crashed): its exit code (128 + signal); else nullopt.
+  std::optional<int> exited() noexcept { return process_.pid() > 0 ? process_.wait(0) : std::nullopt; }
 
  private:
   ChildProcess process_;

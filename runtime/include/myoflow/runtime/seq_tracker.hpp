@@ -1,6 +1,9 @@
 #pragma once
 // Gap detection on one input: every publisher numbers its messages 0, 1, 2, ... per stream, so a
-// jump forward is that many messages lost and a step back is a restarted (or duplicating) source.
+// jump forward is that many messages lost and a step back a duplicating source. A step back to
+// seq 0 is a publisher that restarted (a stage killed and respawned): what it held and what its
+// own input carried while it was down is lost, how much is not knowable from a sequence that
+// starts again, so the restart counts as one gap (at least one message is missing) and a restart.
 
 #include <array>
 #include <cstdint>
@@ -11,7 +14,8 @@ class SeqTracker {
  public:
   struct Result {
     std::uint64_t missing = 0;  // messages skipped before this one
-    bool out_of_order = false;  // seq at or below one already seen: duplicate or restarted source
+    bool out_of_order = false;  // seq at or below one already seen (not 0): a duplicate
+    bool restarted = false;     // seq 0 after later ones: the publisher restarted (missing = 1)
     bool first = false;         // the first message seen of this stream
   };
 
@@ -24,6 +28,7 @@ class SeqTracker {
 
   std::uint64_t gaps() const noexcept { return gaps_; }                 // messages missing in total
   std::uint64_t out_of_order() const noexcept { return out_of_order_; }
+  std::uint64_t restarts() const noexcept { return restarts_; }       // publisher restarts seen
 
  private:
   struct Stream {
@@ -36,6 +41,7 @@ class SeqTracker {
   std::uint64_t clock_ = 0;
   std::uint64_t gaps_ = 0;
   std::uint64_t out_of_order_ = 0;
+  std::uint64_t restarts_ = 0;
 };
 
 }  // namespace myoflow::runtime

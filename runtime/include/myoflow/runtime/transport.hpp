@@ -264,6 +264,11 @@ class Transport {
   /// Every port created so far, for StageStats.
   const std::vector<std::shared_ptr<PortCounters>>& ports() const noexcept { return ports_; }
   bool has_iox() const noexcept;
+  /// True if the RouDi this process registered with no longer answers, or another one replaced
+  /// it. iceoryx 2.0 cannot reconnect: data between processes that registered with the dead one
+  /// may still flow over the orphaned segments, but no new connection forms and a new RouDi's
+  /// clients never meet ours. Three system calls; ask about once a second, not per message.
+  bool roudi_lost() const noexcept;
 
   struct Impl;
 

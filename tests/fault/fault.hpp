@@ -1,0 +1,147 @@
+#pragma once
+// What the fault tests share, on top of tests/integration/harness.hpp: a launch of a graph file
+// written by the test, waiting on a log, the processes of this test's PID namespace (each test
+// case runs in its own: isolate.sh), their resident memory.
+
+#include <doctest/doctest.h>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../integration/harness.hpp"
+#include "myoflow/runtime/clock.hpp"
+#include "myoflow/runtime/process.hpp"
+
+namespace myoflow::test {
+
+namespace fs = std::filesystem;
+
+/// A fresh folder for a test case under this namespace's private /tmp.
+inline std::string fresh_dir(const std::string& name) {
+  const std::string dir = (fs::temp_directory_path() / name).string();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// The text of a file, or "" while it does not exist yet.
+inline std::string text_of(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec) ? runtime::read_file(path) : std::string();
+}
+
+/// Waits up to timeout_s until `path` holds `what`; true if it does.
+inline bool wait_for_text(const std::string& path, const std::string& what, double timeout_s) {
+  const std::int64_t deadline = runtime::now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+  while (text_of(path).find(what) == std::string::npos) {
+    if (runtime::now_ns() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return true;
+}
+
+inline std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+/// The first group of `pattern` in text; fails the test if there is none.
+inline std::string match(const std::string& text, const std::string& pattern) {
+  std::smatch m;
+  REQUIRE_MESSAGE(std::regex_search(text, m, std::regex(pattern)), "no '" << pattern << "' in:\n" << text);
+  return m[1];
+}
+
+/// Live (not zombie) processes of this PID namespace whose name starts with `prefix`: (pid, name).
+inline std::vector<std::pair<pid_t, std::string>> processes(const std::string& prefix) {
+  std::vector<std::pair<pid_t, std::string>> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos || std::stoi(pid) == getpid()) continue;
+    std::string comm, stat;
+    try {
+      comm = runtime::read_file(e.path().string() + "/comm");
+      stat = runtime::read_file(e.path().string() + "/stat");
+    } catch (...) {
+      continue;
+    }
+    if (!comm.empty() && comm.back() == '\n') comm.pop_back();
+    const auto close = stat.rfind(')');
+    if (close != std::string::npos && close + 2 < stat.size() && stat[close + 2] == 'Z') continue;
+    if (comm.rfind(prefix, 0) == 0) out.emplace_back(static_cast<pid_t>(std::stol(pid)), comm);
+  }
+  return out;
+}
+
+/// The pid of the one running process called `comm` (names are cut to 15 characters), or -1.
+inline pid_t pid_of(const std::string& comm) {
+  for (const auto& [pid, name] : processes(comm.substr(0, 15)))
+    if (name == comm.substr(0, 15)) return pid;
+  return -1;
+}
+
+/// Resident memory of pid in KiB (VmRSS of /proc/<pid>/status), or -1 if it is gone.
+inline long rss_kib(pid_t pid) {
+  try {
+    const std::string s = runtime::read_file("/proc/" + std::to_string(pid) + "/status");
+    const auto at = s.find("VmRSS:");
+    if (at == std::string::npos) return -1;
+    return std::stol(s.substr(at + 6));
+  } catch (...) {
+    return -1;
+  }
+}
+
+/// myoflow launch of a graph file, its stdout and stderr in dir/launch.{out,log}, nodes' logs in dir/work.
+struct Launch {
+  std::string dir, out, log, work;
+  runtime::ChildProcess process;
+
+  Launch(const std::string& dir_, const std::string& graph_file, std::vector<std::string> args) : dir(dir_) {
+    out = dir + "/launch.out";
+    log = dir + "/launch.log";
+    work = dir + "/work";
+    args.insert(args.begin(), {bin("myoflow"), "launch", graph_file});
+    args.insert(args.end(), {"--work-dir", work});
+    runtime::ChildProcess::Options o;
+    o.stdout_path = out;
+    o.stderr_path = log;
+    process = runtime::ChildProcess::spawn(args, o);
+  }
+  std::string node_log(const std::string& node) const { return text_of(work + "/" + node + ".log"); }
+  std::string node_out(const std::string& node) const { return text_of(work + "/" + node + ".out"); }
+  /// Waits until the launcher logged "<node> ready" `times` times (the first start is 1).
+  bool wait_ready(const std::string& node, std::size_t times = 1, double timeout_s = 60) {
+    const std::int64_t deadline = runtime::now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (count_of(text_of(log), node + " ready (pid") < times) {
+      if (runtime::now_ns() > deadline || !process.running()) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return true;
+  }
+};
+
+/// Writes a graph file into dir and returns its path.
+inline std::string write_graph(const std::string& dir, const std::string& name, const std::string& yaml) {
+  const std::string path = dir + "/" + name + ".yaml";
+  std::ofstream(path) << yaml;
+  return path;
+}
+
+/// An LDA on TSD features of the bundled train block (what `myoflow demo` calibrates with), in dir/lda.myom.
+inline std::string fit_lda(const std::string& dir) {
+  run_tool(dir, "extract", {"extract", "--source", "bundled:?split=train", "--features", "tsd", "--out", dir + "/train"});
+  run_tool(dir, "fit-lda", {"model", "fit-lda", "--features", dir + "/train/tsd.npy", "--labels",
+                            dir + "/train/labels.npy", "--feature-set", "tsd", "--out", dir + "/lda.myom"});
+  return dir + "/lda.myom";
+}
+
+}  // namespace myoflow::test
