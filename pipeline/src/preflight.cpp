@@ -268,9 +268,12 @@ std::vector<std::string> remove_stale_roudi_files(const std::string& shm_dir, co
   for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {  // a RouDi still starting or stopping
     const std::string pid = e.path().filename().string();
     if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream comm(e.path() / "comm");
-    std::string name;
-    if (std::getline(comm, name) && name == "iox-roudi") return removed;
+    std::ifstream comm(e.path() / "comm"), stat(e.path() / "stat");
+    std::string name, line;
+    if (!std::getline(comm, name) || name != "iox-roudi" || !std::getline(stat, line)) continue;
+    const auto close = line.rfind(')');
+    if (close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z') continue;  // dead, not reaped
+    return removed;
   }
   std::vector<std::string> paths = {shm_dir + "/iceoryx_mgmt", tmp_dir + "/roudi", tmp_dir + "/roudi.lock",
                                     tmp_dir + "/iox-unique-roudi.lock"};

@@ -106,6 +106,7 @@ struct Launch {
   runtime::ChildProcess process;
 
   Launch(const std::string& dir_, const std::string& graph_file, std::vector<std::string> args) : dir(dir_) {
+    fs::create_directories(dir);
     out = dir + "/launch.out";
     log = dir + "/launch.log";
     work = dir + "/work";
