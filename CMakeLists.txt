@@ -9,6 +9,9 @@ endif()
 set(MYOFLOW_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
 option(MYOFLOW_BUILD_TESTS "Build the unit and integration tests" ${MYOFLOW_TOP_LEVEL})
 option(MYOFLOW_BUILD_BENCH "Build the benchmarks" ${MYOFLOW_TOP_LEVEL})
+# libFuzzer targets of the parsers of outside data (tests/fuzz, run by tests/fuzz/run.sh). Clang only,
+# in a build directory of its own: everything it compiles is instrumented for the fuzzer, ASan and UBSan.
+option(MYOFLOW_FUZZ "Build the libFuzzer targets (clang; its own build directory, e.g. build-fuzz)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -39,6 +42,16 @@ function(myoflow_warnings target)
                                            $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Werror>)
 endfunction()
 
+if(MYOFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MYOFLOW_FUZZ needs clang (libFuzzer): configure a build directory of its own with "
+                        "CC=clang CXX=clang++, e.g. tests/fuzz/run.sh does")
+  endif()
+  # Every UBSan finding aborts (a crash the fuzzer keeps), none is only printed.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(schemas)
 add_subdirectory(runtime)
 add_subdirectory(stages)
@@ -50,6 +63,9 @@ endif()
 if(MYOFLOW_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(MYOFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- install: the tools and stages, the deploy configs, and the plug-in package -----------

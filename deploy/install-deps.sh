@@ -12,6 +12,7 @@ packages=(
   libfmt-dev libcli11-dev doctest-dev libyaml-cpp-dev
   libbenchmark-dev                # compute micro-benchmarks (bench/)
   zlib1g-dev                      # the bundled recording's compression (stages/ingest)
+  clang libclang-rt-14-dev        # the libFuzzer targets of tests/fuzz (tests/fuzz/run.sh)
   iproute2 util-linux             # ip and unshare: the integration tests' private namespaces
 )
 

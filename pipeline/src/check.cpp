@@ -51,6 +51,10 @@ StageInfo describe_stage(const std::string& executable) {
   std::string text = code && *code == 0 ? runtime::read_file(out) : std::string();
   std::filesystem::remove(out);
   if (!code || *code != 0) throw Error(Exit::config, "{} --describe failed: is it a myoflow stage?", executable);
+  return parse_description(text, executable);
+}
+
+StageInfo parse_description(const std::string& text, const std::string& executable) {
   StageInfo info;
   std::stringstream ss(text);
   for (std::string line; std::getline(ss, line);) {
@@ -78,7 +82,11 @@ std::map<std::string, std::string> find_stages(const std::string& bin_dir) {
   return out;
 }
 
-CheckResult check_graph(const Graph& given, const std::string& bin_dir) {
+namespace {
+
+// The checks; describe(stage) gives the stage's description, or nullptr for an unknown stage.
+CheckResult check_with(const Graph& given, const std::string& known,
+                       const std::function<const StageInfo*(const std::string&)>& describe) {
   CheckResult r;
   auto error = [&](const Place& p, std::string m) { r.errors.push_back({p, std::move(m)}); };
 
@@ -101,21 +109,15 @@ CheckResult check_graph(const Graph& given, const std::string& bin_dir) {
       p.value = substitute(p.value, g.data_dir, problem);
       if (!problem.empty()) error(p.place, fmt::format("node '{}', parameter {}: {}", n.id, p.key, problem));
     }
-  const auto available = find_stages(bin_dir);
-  std::string known;
-  for (const auto& [name, path] : available) known += (known.empty() ? "" : ", ") + name;
-
   std::set<std::string> ids;
-  std::map<std::string, StageInfo> described;  // by stage name
   for (const auto& n : g.nodes) {
     if (!ids.insert(n.id).second) error(n.place, fmt::format("node id '{}' is used twice", n.id));
-    const auto it = available.find(n.stage);
-    if (it == available.end()) {
+    const StageInfo* described = describe(n.stage);
+    if (described == nullptr) {
       error(n.place, fmt::format("node '{}': unknown stage '{}'; known stages: {}", n.id, n.stage, known));
       continue;
     }
-    if (!described.contains(n.stage)) described.emplace(n.stage, describe_stage(it->second));
-    const StageInfo& info = described.at(n.stage);
+    const StageInfo& info = *described;
     r.stages.emplace(n.id, info);
     for (const auto& p : n.params) {
       if (p.key == "name" || p.key == "stage_id") {
@@ -228,6 +230,30 @@ CheckResult check_graph(const Graph& given, const std::string& bin_dir) {
       break;
     }
   return r;
+}
+
+}  // namespace
+
+CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
+  const auto available = find_stages(bin_dir);
+  std::string known;
+  for (const auto& [name, path] : available) known += (known.empty() ? "" : ", ") + name;
+  std::map<std::string, StageInfo> described;  // by stage name: each stage asked once, only if a node uses it
+  return check_with(g, known, [&](const std::string& stage) -> const StageInfo* {
+    const auto it = available.find(stage);
+    if (it == available.end()) return nullptr;
+    if (!described.contains(stage)) described.emplace(stage, describe_stage(it->second));
+    return &described.at(stage);
+  });
+}
+
+CheckResult check_graph(const Graph& g, const std::map<std::string, StageInfo>& stages) {
+  std::string known;
+  for (const auto& [name, info] : stages) known += (known.empty() ? "" : ", ") + name;
+  return check_with(g, known, [&](const std::string& stage) -> const StageInfo* {
+    const auto it = stages.find(stage);
+    return it == stages.end() ? nullptr : &it->second;
+  });
 }
 
 std::string to_dot(const Graph& g, const CheckResult& checked) {

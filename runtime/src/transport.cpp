@@ -76,6 +76,16 @@ const void* detail::SubscriberCore::take() noexcept {
     if (r.restarted)  // rare: a publisher was killed and started again
       log::warn("topic '{}': stream {} starts again at seq 0, its publisher restarted: counted as a gap ({} restart(s))",
                 counters->topic, h->stream_id, counters->seq.restarts());
+    if (r.out_of_order) {
+      // A seq already taken (a duplicating writer or link): its data went through once already,
+      // twice would count its windows twice. Refuse it; say so once per input.
+      if (counters->seq.out_of_order() == 1)
+        log::error("topic '{}': stream {} repeats seq {} (a duplicate): refused, and counted from here on", counters->topic,
+                   h->stream_id, h->seq);
+      ++counters->dropped;
+      port->release(p);
+      continue;
+    }
     ++counters->messages;
     return p;
   }

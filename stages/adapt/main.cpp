@@ -34,6 +34,7 @@
 
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/guard.hpp"
+#include "myoflow/adapt/live_input.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/adapt/store.hpp"
 #include "myoflow/features/feature_set.hpp"
@@ -492,6 +493,7 @@ void run(Node& node) {
   node.ready();
 
   std::uint64_t store_failures = 0, other_sets = 0, accepted = 0, rejected = 0, failed = 0, jobs = 0;
+  std::uint64_t bad_windows = 0, bad_spans = 0;  // refused live input (live_input.hpp)
   bool store_full_logged = false;
   auto put = [&](std::uint8_t type, const adapt::RecordWriter& w) {
     if (!store) return;
@@ -624,6 +626,13 @@ void run(Node& node) {
         ++other_sets;
         continue;
       }
+      if (!adapt::finite_window(f->values, f->n_values)) {  // never stored, never trained on
+        features_in.refuse();
+        if (bad_windows++ == 0)
+          log::error("window {}: a NaN or infinite feature value; refused (not stored, not trained on), and counted from "
+                     "here", f->window_index);
+        continue;
+      }
       if (session.known && f->hdr.session_id != session.id) {
         if (adapter.busy()) finish_job();  // the old session's adaptation ends first
         if (policy == "session") {
@@ -678,6 +687,12 @@ void run(Node& node) {
     while (auto s = labels_in.take()) {
       if ((s->hdr.flags & msg::flag_end_of_stream) != 0) {
         labels_end = true;
+        continue;
+      }
+      if (const std::string why = adapt::span_problem(s->first_window, s->last_window, s->gesture, s->kind, classes.size());
+          !why.empty()) {
+        labels_in.refuse();
+        if (bad_spans++ == 0) log::error("{}; refused (not stored, labels nothing), and counted from here", why);
         continue;
       }
       const std::uint64_t first = window_of(s->first_window), last = window_of(s->last_window);
@@ -741,10 +756,10 @@ void run(Node& node) {
              "{:.1f}/{:.1f} us over {} with one\n",
              us(e2e[0], 0.5), us(e2e[0], 0.99), e2e[0].count(), us(e2e[1], 0.5), us(e2e[1], 0.99), e2e[1].count());
   std::fflush(stdout);
-  log::info("end: {} windows, {} predictions, {} spans in the session ({} store failures, {} frames of other sets); "
-            "{} adaptations: {} accepted, {} rejected by the guard, {} failed; serving v{}",
-            session.windows.size(), session.predictions, session.spans.size(), store_failures, other_sets, jobs, accepted,
-            rejected, failed, adapter.version());
+  log::info("end: {} windows, {} predictions, {} spans in the session ({} store failures, {} frames of other sets, {} "
+            "windows and {} spans refused); {} adaptations: {} accepted, {} rejected by the guard, {} failed; serving v{}",
+            session.windows.size(), session.predictions, session.spans.size(), store_failures, other_sets, bad_windows,
+            bad_spans, jobs, accepted, rejected, failed, adapter.version());
   node.stop();
 }
 

@@ -4,9 +4,11 @@
 //
 //   myoflow-filter in=raw out=filtered low_hz=20 high_hz=495 order=4 notch_hz=50
 
+#include <algorithm>
 #include <cstring>
 #include <optional>
 
+#include "myoflow/filter/block_filter.hpp"
 #include "myoflow/filter/butterworth.hpp"
 #include "myoflow/filter/notch.hpp"
 #include "myoflow/filter/streaming_filter.hpp"
@@ -48,7 +50,8 @@ filter::Sos design(const Params& p, double rate_hz) {
 
 void run(Node& node) {
   const Params& p = node.params();
-  // The edges can only be checked against a sample rate, which comes with the first block.
+  // The edges can only be checked against a sample rate, which comes with the first block (a
+  // rate they do not fit refuses that format's blocks, see BlockFilter).
   if (p.integer("order") < 1) throw Error(Exit::usage, "order={} must be at least 1", p.integer("order"));
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::SampleBlock>("out");
@@ -56,43 +59,47 @@ void run(Node& node) {
     log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
   node.ready();
 
-  std::optional<filter::StreamingFilter> f;
-  double rate = 0;
-  std::uint32_t channels = 0, recording = 0;
-  std::uint64_t next_sample = 0, gaps_seen = 0, resets = 0;
+  filter::BlockFilter bf([&p](double rate_hz) { return design(p, rate_hz); });
+  bool logged[5] = {};  // the first refusal of each kind is logged, all are counted
+  // The last block may be refused: its end of stream still goes downstream, in an empty block.
+  auto forward_end = [&](const msg::SampleBlock& b, std::int64_t t_taken_ns) {
+    if (auto o = out.loan()) {
+      o->n_channels = std::max<std::uint32_t>(1, bf.channels());
+      o->n_samples = 0;
+      o->sample_rate_hz = bf.sample_rate_hz() > 0 ? bf.sample_rate_hz() : 1.0;
+      o->first_sample_index = 0;
+      continue_trace(o->hdr, b.hdr, node.stage_id(), t_taken_ns);
+      std::move(o).publish();
+    }
+  };
   while (node.running()) {
     node.wait();
     while (auto b = in.take()) {
       const bool last = (b->hdr.flags & msg::flag_end_of_stream) != 0;
-      if (b->n_channels != channels || b->sample_rate_hz != rate) {
-        if (b->n_channels < 1 || b->n_channels > msg::max_channels || !(b->sample_rate_hz > 0))
-          throw Error(Exit::data, "block with {} channels at {} Hz on '{}' cannot be filtered", b->n_channels,
-                      b->sample_rate_hz, p.str("in"));
-        f.emplace(design(p, b->sample_rate_hz), b->n_channels);
-        if (channels != 0) log::warn("stream changed to {} channels at {} Hz: filter redesigned", b->n_channels, b->sample_rate_hz);
-        channels = b->n_channels;
-        rate = b->sample_rate_hz;
-      } else if (b->hdr.recording_id != recording || b->first_sample_index != next_sample ||
-                 in.counters().seq.gaps() != gaps_seen) {
-        f->reset();  // the samples do not continue the previous block: no state to carry
-        ++resets;
-      }
-      recording = b->hdr.recording_id;
-      next_sample = b->first_sample_index + b->n_samples;
-      gaps_seen = in.counters().seq.gaps();
-
       auto o = out.loan();
-      if (!o) continue;  // counted on the output port
-      const std::uint32_t ns = std::min(b->n_samples, msg::max_block_samples);
-      o->n_channels = channels;
-      o->n_samples = ns;
-      o->sample_rate_hz = rate;
-      o->first_sample_index = b->first_sample_index;
-      f->process(&b->data[0][0], msg::max_block_samples, &o->data[0][0], msg::max_block_samples, channels, ns);
-      continue_trace(o->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
-      std::move(o).publish();
+      if (!o) {
+        if (last) node.stop();
+        continue;  // counted on the output port
+      }
+      const auto r = bf.process(*b, in.counters().seq.gaps(), *o);
+      if (r.outcome == filter::BlockFilter::Outcome::refused) {
+        in.refuse();
+        auto& seen = logged[static_cast<int>(r.fault)];
+        if (!seen) log::error("{}; refused (counted as refused input; later {} refusals are counted, not logged)",
+                              r.reason, filter::nick(r.fault));
+        seen = true;
+        o = {};  // nothing of a refused block goes out
+        if (last) forward_end(*b, b.t_taken_ns());
+      } else {
+        if (r.redesigned)
+          log::warn("stream changed to {} channels at {} Hz: filter redesigned ({} format changes)", bf.channels(),
+                    bf.sample_rate_hz(), bf.redesigns());
+        continue_trace(o->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
+        std::move(o).publish();
+      }
       if (last) {
-        log::info("end of stream after {} blocks ({} filter resets)", in.counters().messages, resets);
+        log::info("end of stream after {} blocks ({} filter resets, {} format changes, {} blocks refused)",
+                  in.counters().messages, bf.resets(), bf.redesigns(), bf.refused());
         node.stop();
         break;
       }

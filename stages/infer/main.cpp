@@ -10,6 +10,9 @@
 // names the model version that made it. Post-processing: `reject_below` turns a top
 // probability under the threshold into "no decision" (gesture -1); `vote=N` reports the
 // majority of the last N decisions, which delays a change by about N/2 windows (logged).
+// A frame the model cannot classify (a NaN/Inf value, the wrong length) or whose rate or window
+// length differ from the model's metadata (model/stream_fit.hpp) gets a Prediction with gesture
+// -1 ("no decision"); both are counted and logged (docs/reliability.md, "Bad input").
 
 #include <zlib.h>
 
@@ -23,6 +26,7 @@
 
 #include "myoflow/features/feature_set.hpp"
 #include "myoflow/model/classifier.hpp"
+#include "myoflow/model/stream_fit.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
@@ -185,8 +189,16 @@ void run(Node& node) {
     log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
   node.ready();
 
-  std::uint64_t bad_frames = 0, other_sets = 0, swaps = 0, bad_updates = 0;
+  std::uint64_t bad_frames = 0, other_sets = 0, swaps = 0, bad_updates = 0, unfit_frames = 0;
   std::vector<float> probabilities(n_classes);
+  // Whether the frames' rate and window length fit the model in service: asked again only when
+  // either or the model changes, so the check costs nothing per frame.
+  struct Fit {
+    double rate_hz = -1;
+    std::uint32_t window_samples = 0;
+    std::uint64_t version = 0;
+    std::string mismatch;
+  } fit;
   while (node.running()) {
     node.wait();
     while (auto u = updates.take()) {
@@ -219,8 +231,21 @@ void run(Node& node) {
       pr->n_classes = static_cast<std::uint32_t>(n_classes);
       std::int32_t g = -1;
       if (f->n_values > 0) {
-        g = current->classify({f->values, std::min(f->n_values, msg::max_feature_values)}, probabilities);
-        if (g < 0) {
+        if (f->sample_rate_hz != fit.rate_hz || f->window_samples != fit.window_samples || version != fit.version) {
+          fit = {f->sample_rate_hz, f->window_samples, version, model::stream_mismatch(current->meta(), f->sample_rate_hz,
+                                                                                   f->window_samples)};
+          if (!fit.mismatch.empty())
+            log::error("window {}: {}; such frames get no decision (gesture -1) and are counted", f->window_index,
+                       fit.mismatch);
+        }
+        const bool unfit = !fit.mismatch.empty() || f->n_values > msg::max_feature_values;
+        if (unfit) ++unfit_frames;
+        g = unfit ? -1 : current->classify({f->values, f->n_values}, probabilities);
+        if (unfit) {
+          in.refuse();
+          std::fill(probabilities.begin(), probabilities.end(), 0.0f);
+        } else if (g < 0) {
+          in.refuse();
           if (bad_frames++ == 0)
             log::error("window {}: {} values that the model cannot classify (it reads {}; NaN/Inf?); counting from here",
                        f->window_index, f->n_values, current->n_inputs());
@@ -236,8 +261,9 @@ void run(Node& node) {
       std::copy(probabilities.begin(), probabilities.end(), pr->probabilities);
       std::move(pr).publish();
       if (last) {
-        log::info("end of stream: {} bad frames, {} frames of other sets, {} model swaps, {} updates rejected",
-                  bad_frames, other_sets, swaps, bad_updates + worker.rejected());
+        log::info("end of stream: {} bad frames, {} frames that do not fit the model's rate or window, {} frames of "
+                  "other sets, {} model swaps, {} updates rejected",
+                  bad_frames, unfit_frames, other_sets, swaps, bad_updates + worker.rejected());
         node.stop();
         break;
       }

@@ -16,6 +16,8 @@
 #include <optional>
 #include <type_traits>
 
+#include <fmt/ranges.h>
+
 #include "myoflow/features/feature_set.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/npy.hpp"
@@ -66,8 +68,21 @@ class FrameDump {
     if (f.n_values == 0) return;  // the end-of-stream marker
     for (std::size_t i = 0; i < names_.size(); ++i) {
       if (f.feature_set != features::feature_set_id(names_[i])) continue;
-      shapes_[i].assign(f.dims, f.dims + std::min(f.n_dims, 3u));
-      values_[i].insert(values_[i].end(), f.values, f.values + std::min(f.n_values, msg::max_feature_values));
+      // Every frame of a set must have the first one's shape (a stream that changed channel count
+      // mid-way does not): one .npy holds one shape. Others are left out, counted and logged.
+      const std::vector<std::size_t> shape(f.dims, f.dims + std::min(f.n_dims, 3u));
+      std::size_t size = 1;
+      for (auto d : shape) size *= d;
+      if (size != f.n_values || f.n_values > msg::max_feature_values ||
+          (!values_[i].empty() && shape != shapes_[i])) {
+        if (misshapen_++ == 0)
+          log::error("window {} of set {}: {} values of shape ({}), the dump holds shape ({}); such frames are left "
+                     "out of the dump and counted", f.window_index, names_[i], f.n_values, fmt::join(shape, ", "),
+                     fmt::join(shapes_[i], ", "));
+        return;
+      }
+      shapes_[i] = shape;
+      values_[i].insert(values_[i].end(), f.values, f.values + f.n_values);
       if (i == 0) {
         labels_.push_back(f.hdr.label);
         windows_.insert(windows_.end(), {static_cast<std::int32_t>(f.hdr.session_id), static_cast<std::int32_t>(f.hdr.recording_id),
@@ -80,13 +95,20 @@ class FrameDump {
   void write() const {
     std::filesystem::create_directories(dir_);
     for (std::size_t i = 0; i < names_.size(); ++i) {
-      std::vector<std::size_t> dims = {labels_.size()};
+      // Rows of this set as kept: a set whose frames were lost or left out has fewer than labels.npy.
+      std::size_t per_row = 1;
+      for (auto d : shapes_[i]) per_row *= d;
+      std::vector<std::size_t> dims = {per_row == 0 ? 0 : values_[i].size() / per_row};
+      if (dims[0] != labels_.size())
+        log::warn("{}: {} windows of set {}, {} in labels.npy: frames of this set were lost or left out", dir_, dims[0],
+                  names_[i], labels_.size());
       dims.insert(dims.end(), shapes_[i].begin(), shapes_[i].end());
       runtime::write_npy(dir_ + "/" + names_[i] + ".npy", dims, values_[i].data());
     }
     runtime::write_npy(dir_ + "/labels.npy", {labels_.size()}, labels_.data());
     runtime::write_npy(dir_ + "/windows.npy", {labels_.size(), 4}, windows_.data());
-    log::info("dumped {} windows to {} ({} frames of other sets ignored)", labels_.size(), dir_, unknown_);
+    log::info("dumped {} windows to {} ({} frames of other sets ignored, {} of another shape left out)", labels_.size(),
+              dir_, unknown_, misshapen_);
   }
 
  private:
@@ -95,7 +117,7 @@ class FrameDump {
   std::vector<std::vector<float>> values_;
   std::vector<std::vector<std::size_t>> shapes_;
   std::vector<std::int32_t> labels_, windows_;
-  std::uint64_t unknown_ = 0;
+  std::uint64_t unknown_ = 0, misshapen_ = 0;
 };
 
 // What a Prediction sink keeps when asked to dump: one int32 row per window, so that two sinks of

@@ -1,6 +1,7 @@
 #include "myoflow/features/pipeline.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include <fmt/ranges.h>
 
@@ -34,6 +35,13 @@ std::vector<std::string> split_list(std::string_view text, char sep) {
     start = end + 1;
   }
   return out;
+}
+
+bool fits_float32(const double* values, std::size_t n) noexcept {
+  constexpr double max = static_cast<double>(std::numeric_limits<float>::max());
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(std::abs(values[i]) <= max)) return false;  // NaN fails too
+  return true;
 }
 
 FeaturePipeline::FeaturePipeline(const PipelineConfig& cfg, std::uint32_t n_channels, double sample_rate_hz,

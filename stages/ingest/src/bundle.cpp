@@ -267,6 +267,8 @@ BundleReader::BundleReader(std::string path) : impl_(std::make_unique<Impl>()) {
     for (auto& [label, count] : s.runs) {
       label = cur.get<std::int32_t>("label");
       count = cur.get<std::uint32_t>("label count");
+      // -1 is "unknown"; anything below is no label, and downstream would take it for a class.
+      if (label < -1) cur.fail(fmt::format("label {} is below -1 (-1 = unknown)", label));
       covered += count;
     }
     if (covered != e.n_samples)
@@ -279,6 +281,10 @@ BundleReader::BundleReader(std::string path) : impl_(std::make_unique<Impl>()) {
     const auto payload = cur.get<std::uint64_t>("payload length");
     s.payload_offset = cur.pos();
     cur.take(payload, "payload");
+    // Deflate expands at most 1032-fold: a smaller payload cannot hold the samples, and checking
+    // here keeps a damaged header from making read() allocate gigabytes for nothing.
+    if (const std::uint64_t planes = 4 * e.n_samples * e.n_channels; planes / 1032 > payload)
+      cur.fail(fmt::format("{} payload bytes cannot hold {} samples x {} channels", payload, e.n_samples, e.n_channels));
     s.payload_bytes = static_cast<std::size_t>(payload);
     impl_->entries.push_back(e);
     impl_->stored.push_back(std::move(s));

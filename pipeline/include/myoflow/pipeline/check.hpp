@@ -38,6 +38,9 @@ struct StageInfo {
 
 /// The description a stage executable prints with --describe; throws Error if it cannot run.
 StageInfo describe_stage(const std::string& executable);
+/// That description from its text (tab-separated "stage" and "param" lines); executable names it
+/// in messages. Throws Error(config) if the text names no stage.
+StageInfo parse_description(const std::string& text, const std::string& executable);
 /// Stage name -> executable path, for every myoflow-<stage> in bin_dir.
 std::map<std::string, std::string> find_stages(const std::string& bin_dir);
 
@@ -70,6 +73,9 @@ struct CheckResult {
 
 /// Checks g against the stage executables in bin_dir.
 CheckResult check_graph(const Graph& g, const std::string& bin_dir);
+/// The same checks against the stages given (stage name -> description), starting no process;
+/// a stage not in the map is unknown. For tests and the fuzz target.
+CheckResult check_graph(const Graph& g, const std::map<std::string, StageInfo>& stages);
 
 /// The graph in Graphviz dot: a box per node, an arrow per edge labelled topic : type (transport).
 std::string to_dot(const Graph& g, const CheckResult& checked);

@@ -209,8 +209,13 @@ template <msg::Topic T> class Subscriber {
   Subscriber() = default;
   explicit Subscriber(std::unique_ptr<detail::SubscriberCore> core) : core_(std::move(core)) {}
 
-  /// The next accepted message, or an empty Received when none is queued.
+  /// The next accepted message, or an empty Received when none is queued. Not accepted, counted
+  /// in counters().dropped: another schema version (also version_mismatch) and a seq already
+  /// taken on its stream (a duplicate, also seq.out_of_order()).
   Received<T> take() noexcept;
+  /// Counts a message taken but refused by the stage for its content (a NaN sample, a shape it
+  /// cannot use) with the transport's refusals: dropped, in StageStats too.
+  void refuse() noexcept { ++core_->counters->dropped; }
   const PortCounters& counters() const noexcept { return *core_->counters; }
 
  private:

@@ -45,6 +45,10 @@ struct FeatureOutput {
   std::uint32_t undefined;     // values replaced by their documented stand-in
 };
 
+/// Whether every one of n values is finite as float32, the type a FeatureFrame carries: a value
+/// finite in double can still overflow it when the input was out of range.
+bool fits_float32(const double* values, std::size_t n) noexcept;
+
 class FeaturePipeline {
  public:
   /// Throws Error: unknown set or option, a window or hop that is not a whole number of samples.

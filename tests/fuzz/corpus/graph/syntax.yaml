@@ -1,0 +1,5 @@
+graph: bad
+nodes:
+  - id: ingest
+    stage: ingest
+    params: { out: raw

@@ -1,0 +1,6 @@
+graph: bad
+nodes:
+  - id: ingest
+    stage: ingest
+  - id: magic
+    stage: telepathy
