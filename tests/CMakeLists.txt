@@ -4,8 +4,10 @@ include(doctest)
 # Unit tests: pure computation, no IPC; run anywhere.
 # tests/unit/<module>/<thing>_test.cpp mirrors the header it tests.
 file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
-# statistics.cpp: the evaluate command's method comparisons, plain functions tested on their own.
-add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS} ${PROJECT_SOURCE_DIR}/tools/myoflow/statistics.cpp)
+# statistics.cpp: the evaluate command's method comparisons, plain functions tested on their own;
+# algorithmic_delay.cpp: bench latency's delays read from a graph.
+add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS} ${PROJECT_SOURCE_DIR}/tools/myoflow/statistics.cpp
+               ${PROJECT_SOURCE_DIR}/tools/myoflow/algorithmic_delay.cpp)
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
                       myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline)
 # The pipeline tests ask the stage executables to describe themselves.
@@ -22,8 +24,8 @@ target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding
 myoflow_warnings(myoflow-test-peer)
 
 add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
-               integration/transport_test.cpp integration/selfcal_test.cpp)
-target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features)
+               integration/transport_test.cpp integration/selfcal_test.cpp integration/bench_latency_test.cpp)
+target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features myoflow::sink)
 # The example plug-in, built out of tree against an installed copy by the plugin_built fixture.
 set(MYOFLOW_PLUGIN_SCRATCH ${CMAKE_CURRENT_BINARY_DIR}/plugin-example)
 target_compile_definitions(myoflow_integration_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

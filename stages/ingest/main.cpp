@@ -3,12 +3,14 @@
 //   myoflow-ingest source=bundled: out=raw                          # the shipped 3DC participant
 //   myoflow-ingest source='3dc:../shared/data/3dc-dataset?participant=2&split=test' pace=x10
 //   myoflow-ingest source='synthetic:?channels=8&rate_hz=200&duration_s=30' pace=fast
+//   myoflow-ingest source=rec:recordings/today pace=fast           # replays what myoflow-record wrote
 //
 // Blocks are `block_ms` of samples (cut short where the label changes or a recording ends) and
 // carry the session and recording ids, the index of their first sample in the recording, and the
 // ground-truth label. Pacing: `realtime` releases each block when its last sample would have
 // been acquired, recordings back to back; `fast` as fast as the transport takes them; `x4` (any
 // factor) 4 times real time. The last block carries FLAG_END_OF_STREAM so the graph drains.
+// `duration_s` ends the stream early: the block that reaches that many seconds of signal is the last.
 
 #include <charconv>
 #include <cmath>
@@ -40,11 +42,12 @@ double parse_pace(const std::string& p) {
 
 std::vector<ParamSpec> specs() {
   std::vector<ParamSpec> s = {
-      {"source", "synthetic:", "source URI: 3dc:, longterm3dc:, kanoga:, csv:, npy:, bundled:, synthetic: (docs/ingest.md)"},
+      {"source", "synthetic:", "source URI: 3dc:, longterm3dc:, kanoga:, csv:, npy:, bundled:, synthetic:, rec: (docs/ingest.md)"},
       {"block_ms", "10", "milliseconds of samples per block (at most 64 samples)"},
       {"pace", "realtime", "realtime, fast, or x<factor>"},
       {"stream_id", "1", "id of this stream in every header"},
       {"wait_for_subscribers_s", "10", "wait this long for a subscriber before the first block"},
+      {"duration_s", "0", "end the stream after this many seconds of signal (whole blocks); 0 = the whole source"},
   };
   auto out = port_params("out", "raw", "output topic of SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
@@ -62,8 +65,13 @@ void run(Node& node) {
                 p.real("block_ms"), block_samples_d, info.sample_rate_hz, msg::max_block_samples);
   if (info.n_channels > msg::max_channels)
     throw Error(Exit::data, "{} has {} channels; a SampleBlock holds {}", info.description, info.n_channels, msg::max_channels);
+  if (info.block_samples != 0 && info.block_samples != block_samples)
+    log::warn("{} was cut into blocks of {} samples; block_ms={} cuts {}: the replayed blocks will differ from the "
+              "recorded ones (the samples will not)", info.description, info.block_samples, p.real("block_ms"), block_samples);
   const double pace = parse_pace(p.str("pace"));
   const auto stream = static_cast<std::uint32_t>(p.integer("stream_id"));
+  const double duration_s = p.real("duration_s");
+  if (!(duration_s >= 0)) throw Error(Exit::usage, "duration_s={} must be 0 (whole source) or more", duration_s);
   log::info("source: {}", info.description);
 
   auto out = node.publisher<msg::SampleBlock>("out");
@@ -75,12 +83,14 @@ void run(Node& node) {
   double signal_s = 0;  // seconds of signal released so far
   std::optional<ingest::Recording> rec = source->next();
   std::uint64_t recordings = 0;
-  while (rec && node.running()) {
+  bool cut = false;      // duration_s reached: the last block is out
+  double released_s = 0;  // seconds of signal up to the end of the last block released
+  while (rec && node.running() && !cut) {
     std::optional<ingest::Recording> next = source->next();  // read ahead: the last block must know it is last
     const double rate = rec->sample_rate_hz;
     std::size_t total = rec->n_samples();
     ingest::for_each_block(*rec, block_samples, [&](std::size_t first, std::uint32_t n, std::int32_t label) {
-      if (!node.running()) return;
+      if (!node.running() || cut) return;
       const double start_s = signal_s + static_cast<double>(first) / rate;
       const double end_s = signal_s + static_cast<double>(first + n) / rate;
       std::int64_t source_time = now_ns();
@@ -99,17 +109,19 @@ void run(Node& node) {
       b->n_channels = rec->n_channels;
       b->n_samples = n;
       b->sample_rate_hz = rate;
-      b->first_sample_index = first;
+      b->first_sample_index = rec->first_sample + first;
       ingest::copy_block(*rec, first, n, &b->data[0][0], msg::max_block_samples);
-      if (!next && first + n == total) b->hdr.flags |= msg::flag_end_of_stream;
+      cut = duration_s > 0 && end_s >= duration_s;
+      if ((!next && first + n == total) || cut) b->hdr.flags |= msg::flag_end_of_stream;
       std::move(b).publish();
+      released_s = end_s;
     });
     signal_s += static_cast<double>(total) / rate;
     ++recordings;
     rec = std::move(next);
   }
   log::info("published {} blocks of {} recordings ({:.1f} s of signal, {} dropped)", out.counters().messages,
-            recordings, signal_s, out.counters().dropped);
+            recordings, released_s, out.counters().dropped);
 }
 
 }  // namespace

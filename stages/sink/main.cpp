@@ -26,6 +26,7 @@
 #include "myoflow/runtime/node.hpp"
 #include "myoflow/sink/accuracy_report.hpp"
 #include "myoflow/sink/latency_report.hpp"
+#include "myoflow/sink/trace_recorder.hpp"
 
 using namespace myoflow;
 using namespace myoflow::runtime;
@@ -41,7 +42,18 @@ std::vector<ParamSpec> specs() {
                 "at the end write what arrived: FeatureFrame to <dump>/<set>.npy, labels.npy, windows.npy; Prediction to "
                 "<dump>/predictions.npy (per window: session, window index, model version, label, decision)"});
   s.push_back({"sets", "", "FeatureFrame with dump: names of the feature sets to expect, comma-separated"});
+  s.push_back({"records", "", "write every message's trace to <records>/records.csv and each stage's counters to "
+                              "<records>/stages.csv (myoflow bench latency)"});
   return s;
+}
+
+// Whether a message carries data, or is only an end-of-stream marker.
+template <class T> bool has_payload(const T& m) {
+  if constexpr (std::is_same_v<T, msg::SampleBlock>) return m.n_samples > 0;
+  if constexpr (std::is_same_v<T, msg::FeatureFrame>) return m.n_values > 0;
+  if constexpr (std::is_same_v<T, msg::Prediction>) return m.n_classes > 0;
+  if constexpr (std::is_same_v<T, msg::LabelSpan>) return (m.hdr.flags & msg::flag_end_of_stream) == 0;
+  return true;
 }
 
 // Samples a message stands for (SampleBlock), else 0.
@@ -156,6 +168,8 @@ template <msg::Topic T> void run_typed(Node& node) {
   const auto count = static_cast<std::uint64_t>(p.integer("count"));
   const auto report_ns = static_cast<std::int64_t>(p.real("report_s") * 1e9);
   sink::LatencyReport report;
+  std::optional<sink::TraceRecorder> recorder;  // records=: every trace, for myoflow bench latency
+  if (!p.str("records").empty()) recorder.emplace(p.str("records"));
   using Dump = std::conditional_t<std::is_same_v<T, msg::Prediction>, PredictionDump, FrameDump>;
   std::optional<Dump> dump;
   if (!p.str("dump").empty()) {
@@ -175,9 +189,11 @@ template <msg::Topic T> void run_typed(Node& node) {
       auto s = stats->take();
       if (!s) break;
       report.name_stage(static_cast<std::uint16_t>(s->stage_id), std::string(s->node, strnlen(s->node, sizeof s->node)));
+      if (recorder) recorder->note(*s);
     }
     while (auto block = in.take()) {
       report.record(block->hdr, block.t_taken_ns());
+      if (recorder) recorder->record(block->hdr, block.t_taken_ns(), has_payload(*block));
       last_ns = block.t_taken_ns();
       if (first_ns == 0) {
         first_ns = last_ns;
@@ -215,6 +231,17 @@ template <msg::Topic T> void run_typed(Node& node) {
              report.table(node.name()));
   fmt::print("{}", accuracy.lines());
   std::fflush(stdout);
+  if (recorder) {
+    // The stages upstream stop once the end of stream has passed them, and their last StageStats
+    // say so: wait a little for those, so stages.csv holds their final counts.
+    const std::int64_t until = now_ns() + 3'000'000'000;
+    while (stats && end && node.running() && !recorder->all_stopped(node.stage_id()) && now_ns() < until) {
+      node.wait(20'000'000);
+      while (auto s = stats->take()) recorder->note(*s);
+    }
+    recorder->finish({node.stage_id(), node.name(), p.str("in"), in.counters().messages, in.counters().dropped,
+                      in.counters().seq.gaps(), in.counters().seq.out_of_order()});
+  }
   if constexpr (std::is_same_v<T, msg::FeatureFrame> || std::is_same_v<T, msg::Prediction>)
     if (dump) dump->write();
 }

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench_latency.hpp"
 #include "commands.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
@@ -51,6 +52,21 @@ int main(int argc, char** argv) {
   bt_cmd->add_option("--sizes", bt.sizes, "payload sizes: any of 2k,64k,1m")->capture_default_str();
   bt_cmd->add_option("--paths", bt.paths, "any of iox,dds-shm,dds-udp")->capture_default_str();
   bt_cmd->add_option("--out", bt.out_dir, "folder for results.csv and results.md")->capture_default_str();
+  tool::BenchLatencyOptions bl;
+  auto* bl_cmd = bench->add_subcommand(
+      "latency", "run a graph on a recording: per-stage, per-hop and end-to-end latency from the traces, throughput, "
+                 "drops, the algorithmic delay; CSV, Markdown and an SVG CDF (docs/benchmarks.md)");
+  bl_cmd->add_option("graph", bl.graph, "graph file (YAML) with a sink node")->required();
+  bl_cmd->add_option("overrides", bl.overrides, "node.key=value overrides, as for launch");
+  bl_cmd->add_option("--duration", bl.duration_s, "seconds of the recording to play; 0: all of it")->capture_default_str();
+  bl_cmd->add_option("--rate", bl.rate, "pace: N (or xN) times real time, realtime or fast; default: the graph's");
+  bl_cmd->add_flag("--stress", bl.stress, "run again while an adaptation trains (myoflow adapt, niced) and compare");
+  bl_cmd->add_option("--stress-nice", bl.stress_nice, "nice increment of that adaptation")->capture_default_str();
+  bl_cmd->add_option("--stress-method", bl.stress_method, "its method")->capture_default_str();
+  bl_cmd->add_option("--sink", bl.sink, "the sink node measured (default: the graph's only sink)");
+  bl_cmd->add_option("--out", bl.out_dir, "results folder")->capture_default_str();
+  bl_cmd->add_option("--work-dir", bl.work_dir, "folder for the nodes' logs (default: a new one under /tmp)");
+  bl_cmd->add_option("--timeout", bl.timeout_s, "stop a run after this many seconds (0: no limit)")->capture_default_str();
 
   tool::ExtractOptions ex;
   std::string ex_sets = "spectrogram", ex_options;
@@ -232,6 +248,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (bt_cmd->parsed()) return tool::run_bench_transport(bt);
+    if (bl_cmd->parsed()) {
+      bl.command_line = tool::shell_join(argc, argv);
+      return tool::run_bench_latency(bl);
+    }
     if (ex_cmd->parsed()) {
       ex.sets = features::split_list(ex_sets);
       ex.options = features::split_list(ex_options);

@@ -1,0 +1,29 @@
+# Benchmark: live classification at the recording's real rate, for `myoflow bench latency`
+# (docs/benchmarks.md): the whole bundled test block (44 recordings, 210 s of real EMG) through
+#   ingest -> filter (20-495 Hz) -> features (tsd) -> infer (an LDA) -> sink
+# The sink records every message's trace when bench latency asks it to (records=). The model is
+# not shipped; calibrate one on the train block first:
+#   myoflow extract --source 'bundled:?split=train' --features tsd --out models/bench-train
+#   myoflow model fit-lda --features models/bench-train/tsd.npy --labels models/bench-train/labels.npy \
+#                         --feature-set tsd --out models/bench-lda.myom
+#   myoflow bench latency pipeline/graphs/latency.yaml --stress --out bench/results/latency
+#   myoflow bench latency pipeline/graphs/latency.yaml --duration 5 --rate 5     # a short run
+graph: latency
+settings:
+  roudi: auto
+nodes:
+  - id: sink
+    stage: sink
+    params: { in: predictions, type: Prediction, in.depth: 64 }
+  - id: infer
+    stage: infer
+    params: { in: features, out: predictions, model_file: models/bench-lda.myom, wait_for_subscribers_s: 10 }
+  - id: features
+    stage: features
+    params: { in: filtered, out: features, sets: tsd, wait_for_subscribers_s: 10 }
+  - id: filter
+    stage: filter
+    params: { in: raw, out: filtered, wait_for_subscribers_s: 10 }
+  - id: ingest
+    stage: ingest
+    params: { source: "bundled:?split=test", out: raw, pace: realtime }
