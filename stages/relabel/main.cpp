@@ -23,6 +23,7 @@
 #include "myoflow/relabel/stability_stream.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/latency_histogram.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
 #include "myoflow/runtime/npy.hpp"
@@ -111,7 +112,8 @@ void run(Node& node) {
   std::vector<std::uint64_t> windows, versions;  // per row of the current sequence
   std::vector<relabel::Decision> decisions;
   std::vector<std::int32_t> labels;              // the current sequence's applied labels
-  std::vector<std::size_t> first_delay, all_delays;
+  std::vector<std::size_t> first_delay;  // this sequence's (kept with it, like its rows)
+  LatencyHistogram all_delays;           // the whole run's, in windows: fixed size however long the run
   std::vector<bool> decided;
   std::uint64_t spans = 0, sequences = 0, refused = 0, lost = 0;
   std::size_t kinds[3] = {0, 0, 0};
@@ -160,7 +162,7 @@ void run(Node& node) {
       for (auto v : versions) dump.versions.push_back(static_cast<std::int32_t>(v));
       dump.offsets.push_back(static_cast<std::int32_t>(dump.online.size()));
     }
-    all_delays.insert(all_delays.end(), first_delay.begin(), first_delay.end());
+    for (const auto d : first_delay) all_delays.record(static_cast<std::int64_t>(d));
     first_delay.clear();
     windows.clear();
     versions.clear();
@@ -231,9 +233,10 @@ void run(Node& node) {
   log::info("end of stream: {} sequences, {} spans ({} kept, {} relabeled, {} dropped), {} predictions refused, "
             "{} lost; first-decision delay p50 {} p99 {} max {} windows ({:.0f} / {:.0f} / {:.0f} ms at {} s a hop)",
             sequences, spans, kinds[0], kinds[1], kinds[2], refused, in.counters().seq.gaps(),
-            quantile(all_delays, 0.5), quantile(all_delays, 0.99), quantile(all_delays, 1.0),
-            quantile(all_delays, 0.5) * hop_s * 1e3, quantile(all_delays, 0.99) * hop_s * 1e3,
-            quantile(all_delays, 1.0) * hop_s * 1e3, hop_s);
+            all_delays.quantile(0.5), all_delays.quantile(0.99), all_delays.max(),
+            static_cast<double>(all_delays.quantile(0.5)) * hop_s * 1e3,
+            static_cast<double>(all_delays.quantile(0.99)) * hop_s * 1e3,
+            static_cast<double>(all_delays.max()) * hop_s * 1e3, hop_s);
   if (dumping && end) dump.write(p.str("dump"));
   node.stop();
 }
