@@ -52,6 +52,17 @@ if(MYOFLOW_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# AddressSanitizer and UndefinedBehaviorSanitizer over everything we compile, in a build directory of
+# its own (.ci/run: build-asan). Any UB finding aborts, so a test that trips one fails.
+option(MYOFLOW_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(MYOFLOW_SANITIZE)
+  if(MYOFLOW_FUZZ)
+    message(FATAL_ERROR "MYOFLOW_FUZZ already instruments with ASan and UBSan; leave MYOFLOW_SANITIZE off")
+  endif()
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(schemas)
 add_subdirectory(runtime)
 add_subdirectory(stages)

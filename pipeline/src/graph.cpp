@@ -59,7 +59,12 @@ Graph load_graph(const std::string& path) {
   g.name = root["graph"] ? scalar(path, root["graph"], "graph") : path;
   if (const auto s = root["settings"]) {
     if (!s.IsMap()) fail(place_of(path, s), "settings must be a mapping");
-    only_keys(path, s, {"roudi", "dds_domain", "hosts", "log_dir", "data_dir"}, "settings");
+    only_keys(path, s, {"roudi", "dds_domain", "hosts", "log_dir", "data_dir", "shm_group"}, "settings");
+    if (s["shm_group"]) {
+      g.shm_group = scalar(path, s["shm_group"], "settings.shm_group");
+      if (g.shm_group.empty() || g.shm_group.find_first_of(" \t\"'") != std::string::npos)
+        fail(place_of(path, s["shm_group"]), "settings.shm_group is a group name, e.g. myoflow");
+    }
     for (const char* key : {"log_dir", "data_dir"}) {
       const auto v = s[key];
       if (!v) continue;

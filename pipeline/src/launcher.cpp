@@ -261,7 +261,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     if (pre.external_max_chunk && std::getenv("MYOFLOW_IOX_MAX_CHUNK_BYTES") == nullptr)
       setenv("MYOFLOW_IOX_MAX_CHUNK_BYTES", std::to_string(*pre.external_max_chunk).c_str(), 1);
   } else {
-    roudi = runtime::Roudi::start(pre.pools, log_dir);
+    roudi = runtime::Roudi::start(pre.pools, log_dir, 10, g.shm_group);
     log::info("started RouDi (log {})", roudi.log_path());
   }
   std::signal(SIGINT, on_signal);
@@ -348,7 +348,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     monitor.stop();
     if (const auto removed = remove_stale_iceoryx_files(); !removed.empty())
       log::warn("removed {} iceoryx socket/lock file(s) the stopped nodes left in /tmp", removed.size());
-    roudi = runtime::Roudi::start(pre.pools, log_dir);
+    roudi = runtime::Roudi::start(pre.pools, log_dir, 10, g.shm_group);
     roudi_pid = roudi.pid();
     log::info("started a new RouDi (pid {}, log {})", roudi_pid, roudi.log_path());
     if (!o.quiet) {

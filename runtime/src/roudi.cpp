@@ -1,10 +1,12 @@
 #include "myoflow/runtime/roudi.hpp"
 
+#include <grp.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -28,6 +30,17 @@ bool roudi_running() noexcept {
   return up;
 }
 
+bool roudi_denied() noexcept {
+  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, "/tmp/roudi", sizeof addr.sun_path - 1);
+  const bool denied = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 && errno == EACCES;
+  close(fd);
+  return denied;
+}
+
 std::uint64_t roudi_identity() noexcept {
   struct stat st {};
   if (::stat("/tmp/roudi", &st) != 0) return 0;
@@ -39,19 +52,34 @@ std::uint64_t roudi_identity() noexcept {
   return id == 0 ? 1 : id;
 }
 
-Roudi Roudi::start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s) {
+Roudi Roudi::start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s,
+                   const std::string& group) {
+  std::vector<std::string> argv = {"iox-roudi"};
+  if (!group.empty()) {
+    const struct group* gr = getgrnam(group.c_str());
+    if (gr == nullptr)
+      throw Error(Exit::usage, "settings.shm_group: group '{}' does not exist; create it (groupadd {}) and add the users "
+                  "that run graphs to it (usermod -aG {} <user>), or leave shm_group out", group, group, group);
+    if (geteuid() == 0)
+      argv = {"setpriv", fmt::format("--regid={}", gr->gr_gid), "--clear-groups", "iox-roudi"};
+    else if (getegid() != gr->gr_gid)
+      throw Error(Exit::usage, "settings.shm_group: RouDi must run with group '{}' as its group, and this process's group "
+                  "is {}; launch under it (sg {} -c 'myoflow launch ...') or start RouDi as a service with Group={}",
+                  group, getegid(), group, group);
+  }
   if (roudi_running())
     throw Error(Exit::unavailable,
                 "a RouDi already runs on this machine (/tmp/roudi answers); use it, or stop it first");
   const std::string toml = work_dir + "/roudi.toml";
   {
     std::ofstream out(toml);
-    out << render_roudi_toml(pools);
+    out << render_roudi_toml(pools, group);
     if (!out) throw Error(Exit::unavailable, "cannot write {}", toml);
   }
   Roudi r;
   r.log_path_ = work_dir + "/roudi.log";
-  r.process_ = ChildProcess::spawn({"iox-roudi", "-c", toml, "-l", "warning"}, {{}, r.log_path_, r.log_path_});
+  argv.insert(argv.end(), {"-c", toml, "-l", "warning"});
+  r.process_ = ChildProcess::spawn(argv, {{}, r.log_path_, r.log_path_});
   const std::int64_t deadline = now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
   while (now_ns() < deadline) {
     if (read_file(r.log_path_).find("RouDi is ready for clients") != std::string::npos) {

@@ -100,6 +100,11 @@ Transport::Transport(Options opts) : impl_(std::make_unique<Impl>()) {
   const std::int64_t deadline = now_ns() + static_cast<std::int64_t>(impl_->opts.roudi_wait_s * 1e9);
   bool warned = false;
   while (!roudi_running()) {
+    if (roudi_denied())
+      throw Error(Exit::unavailable,
+                  "RouDi runs, but this user may not reach it (permission denied on /tmp/roudi): its graphs are limited "
+                  "to a group (settings.shm_group) this process is not in. Add the user to that group (usermod -aG "
+                  "<group> <user>, then log in again) or run as a member");
     if (now_ns() >= deadline)
       throw Error(Exit::unavailable,
                   "RouDi (the iceoryx daemon) is not running (no answer on /tmp/roudi after {} s). Start the graph "

@@ -65,6 +65,8 @@ std::vector<ParamSpec> specs() {
   s.insert(s.end(), {
       {"source", "", "labelled source data: a folder written by myoflow extract (<set>.npy, labels.npy, windows.npy)", true},
       {"model_file", "", "the model in service at the start (its optimiser state <model>.adam is used if there)", true},
+      {"allow_untrusted_model", "false",
+       "load model_file and the store's models even where another user could have written them (docs/reliability.md)"},
       {"store", "adapt-store", "directory of the session store, accepted models (models/) and rejected ones (rejected/)"},
       {"store_max_bytes", "0", "quota of the session store file; 0 = none (a full disk is reported the same way)"},
       {"method", "scadann", "adaptation: scadann, dann, mv, adabn"},
@@ -376,15 +378,16 @@ void run(Node& node) {
   fs::create_directories(store_dir + "/rejected");
 
   // The model in service: the newest accepted one in the store, else model=.
+  const model::Trust trust = p.flag("allow_untrusted_model") ? model::Trust::any : model::Trust::checked;
   std::string model_path = p.str("model_file");
-  model::ModelFile start = model::load(model_path);
+  model::ModelFile start = model::load(model_path, trust);
   const model::ModelFile calibration = start;  // the guard's fixed reference (drift across swaps and restarts)
   std::uint64_t stored_version = start.meta.model_version;
   if (const std::string newer = newest_model(store_dir + "/models", stored_version); !newer.empty()) {
     log::info("resuming from the accepted model {} (v{}) instead of {} (v{})", newer, stored_version, model_path,
               start.meta.model_version);
     model_path = newer;
-    start = model::load(model_path);
+    start = model::load(model_path, trust);
   }
   if (start.meta.architecture == "lda") throw Error(Exit::usage, "{} is an LDA; adaptation trains networks", model_path);
   const std::vector<std::int32_t> classes = adapt::class_ids(start.meta);

@@ -45,6 +45,8 @@ std::vector<ParamSpec> specs() {
   s.insert(s.end(), model.begin(), model.end());
   s.insert(s.end(), {
                         {"model_file", "", "model to serve from the start (myoflow model info shows one)", true},
+                        {"allow_untrusted_model", "false",
+                         "load model_file even where another user could have written it (docs/reliability.md)"},
                         {"reject_below", "0", "top probability below which the decision is 'none' (-1); 0 = off"},
                         {"vote", "1", "majority vote over the last N decisions; 1 = off"},
                         {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
@@ -165,7 +167,8 @@ class Vote {
 
 void run(Node& node) {
   const Params& p = node.params();
-  auto file = model::load(p.str("model_file"));
+  auto file = model::load(p.str("model_file"),
+                          p.flag("allow_untrusted_model") ? model::Trust::any : model::Trust::checked);
   std::unique_ptr<model::Classifier> current = model::make_classifier(file);
   std::uint64_t version = file.meta.model_version;
   const std::uint32_t set_id = features::feature_set_id(file.meta.feature_set);

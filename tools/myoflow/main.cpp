@@ -41,6 +41,8 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
 
   auto* roudi_cmd = app.add_subcommand("roudi-config", "print the RouDi TOML with pools sized from the schemas");
+  std::string roudi_group;
+  roudi_cmd->add_option("--group", roudi_group, "only this group may map the payload segment (deploy/: RouDi runs with Group=)");
 
   auto* bench = app.add_subcommand("bench", "benchmarks");
   bench->require_subcommand(1);
@@ -244,7 +246,7 @@ int main(int argc, char** argv) {
   try {
     if (demo_cmd->parsed()) return tool::run_demo(demo);
     if (roudi_cmd->parsed()) {
-      fmt::print("{}", runtime::render_roudi_toml(runtime::default_mempools()));
+      fmt::print("{}", runtime::render_roudi_toml(runtime::default_mempools(), roudi_group));
       return 0;
     }
     if (bt_cmd->parsed()) return tool::run_bench_transport(bt);

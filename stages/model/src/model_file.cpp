@@ -2,12 +2,15 @@
 
 #include "myoflow/model/model_file.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -421,8 +424,51 @@ void save(const ModelFile& model, const std::filesystem::path& path) {
   }
 }
 
-ModelFile load(const std::filesystem::path& path) {
+namespace {
+
+// Who may have written this entry, if not root or us; "" if nobody else.
+std::string foreign_writer(const std::filesystem::path& p, bool folder) {
+  struct stat st {};
+  if (::stat(p.c_str(), &st) != 0) return fmt::format("cannot stat it: {}", std::strerror(errno));
+  if (st.st_uid != 0 && st.st_uid != geteuid()) return fmt::format("it belongs to user {}", st.st_uid);
+  if (folder && (st.st_mode & S_ISVTX) != 0) return "";  // sticky: others cannot replace our entries
+  if ((st.st_mode & S_IWOTH) != 0) return "everyone may write it";
+  if ((st.st_mode & S_IWGRP) != 0 && st.st_gid != 0 && st.st_gid != getegid())
+    return fmt::format("group {} may write it", st.st_gid);
+  return "";
+}
+
+void check_chain(const std::filesystem::path& file, const std::string& origin) {
+  if (const auto why = foreign_writer(file, false); !why.empty())
+    throw Error(Exit::data, "{}: refusing an untrusted model file ({}); keep models where only you (or root) can write, "
+                "or allow it explicitly (allow_untrusted_model=true, MYOFLOW_ALLOW_UNTRUSTED_MODELS=1)", origin, why);
+  for (auto dir = file.parent_path(); !dir.empty(); dir = dir.parent_path()) {
+    if (const auto why = foreign_writer(dir, true); !why.empty())
+      throw Error(Exit::data, "{}: refusing an untrusted model file: its folder {} is not safe ({}); keep models where "
+                  "only you (or root) can write, or allow it explicitly (allow_untrusted_model=true, "
+                  "MYOFLOW_ALLOW_UNTRUSTED_MODELS=1)", origin, dir.string(), why);
+    if (dir == dir.parent_path()) break;
+  }
+}
+
+}  // namespace
+
+void require_trusted(const std::filesystem::path& path) {
   const std::string origin = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;  // reading it says what is missing
+  const auto given = std::filesystem::absolute(path, ec).lexically_normal();
+  if (ec) throw Error(Exit::data, "{}: cannot read the model file: {}", origin, ec.message());
+  check_chain(given, origin);
+  const auto resolved = std::filesystem::canonical(path, ec);  // a symlink's target, and its folders
+  if (ec) throw Error(Exit::data, "{}: cannot read the model file: {}", origin, ec.message());
+  if (resolved != given) check_chain(resolved, origin);
+}
+
+ModelFile load(const std::filesystem::path& path, Trust trust) {
+  const std::string origin = path.string();
+  const char* allow = std::getenv("MYOFLOW_ALLOW_UNTRUSTED_MODELS");
+  if (trust == Trust::checked && !(allow != nullptr && std::string_view(allow) == "1")) require_trusted(path);
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) throw Error(Exit::data, "{}: cannot read the model file: {}", origin, ec.message());

@@ -353,4 +353,44 @@ TEST_CASE("utc_now_iso8601 is YYYY-MM-DDTHH:MM:SSZ") {
   CHECK(t[19] == 'Z');
 }
 
+TEST_CASE("load refuses a model file that another user could have written, unless allowed explicitly") {
+  namespace fs = std::filesystem;
+  const auto dir = fs::temp_directory_path() / ("myoflow-model-trust-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir / "safe");
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);
+  const auto path = dir / "safe" / "m.myom";
+  save(sample_model(), path);
+  CHECK(load(path).origin == path.string());  // ours, in folders only we (and root) may write: loads
+
+  SUBCASE("a file everyone may write") {
+    fs::permissions(path, fs::perms::others_write, fs::perm_options::add);
+    CHECK(contains(error_of([&] { load(path); }), path.string() + ": refusing an untrusted model file (everyone may write it)"));
+    CHECK(load(path, Trust::any).origin == path.string());
+    ::setenv("MYOFLOW_ALLOW_UNTRUSTED_MODELS", "1", 1);
+    CHECK(load(path).origin == path.string());
+    ::unsetenv("MYOFLOW_ALLOW_UNTRUSTED_MODELS");
+  }
+  SUBCASE("a folder above it everyone may write, without the sticky bit; with it, the file is safe") {
+    fs::permissions(dir / "safe", fs::perms::others_write, fs::perm_options::add);
+    CHECK(contains(error_of([&] { load(path); }), "its folder " + (dir / "safe").string() + " is not safe (everyone may write it)"));
+    fs::permissions(dir / "safe", fs::perms::sticky_bit, fs::perm_options::add);
+    CHECK(load(path).origin == path.string());
+  }
+  SUBCASE("a symlink in a safe folder to a file in an unsafe one") {
+    fs::create_directories(dir / "open");
+    fs::permissions(dir / "open", fs::perms::all);
+    save(sample_model(), dir / "open" / "m.myom");
+    fs::create_symlink(dir / "open" / "m.myom", dir / "safe" / "link.myom");
+    CHECK(contains(error_of([&] { load(dir / "safe" / "link.myom"); }), "is not safe"));
+  }
+  SUBCASE("a file of another user") {
+    if (::geteuid() == 0) {
+      REQUIRE(::chown(path.c_str(), 4243, 4243) == 0);
+      CHECK(contains(error_of([&] { load(path); }), "refusing an untrusted model file (it belongs to user 4243)"));
+    }
+  }
+  fs::remove_all(dir);
+}
+
 }  // TEST_SUITE

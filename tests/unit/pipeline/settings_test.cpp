@@ -144,4 +144,18 @@ TEST_CASE("the preflight refuses a data_dir that is not a folder here and a log_
   CHECK(any_has(f.notes, "logs: the nodes' logs go to logs/settings"));
 }
 
+TEST_CASE("shm_group names the group RouDi runs under, and a name with a space is refused at its place") {
+  CHECK(load_graph(own + "settings_shm_group.yaml").shm_group == "myoflow");
+  CHECK(load_graph(own + "settings.yaml").shm_group.empty());
+  const std::string bad = (std::filesystem::temp_directory_path() / "myoflow-shm-group-bad.yaml").string();
+  std::ofstream(bad) << "graph: bad\nsettings:\n  shm_group: \"my group\"\nnodes:\n  - id: sink\n    stage: sink\n";
+  try {
+    load_graph(bad);
+    FAIL("a group name with a space was accepted");
+  } catch (const std::exception& e) {
+    CHECK(std::string(e.what()).find(bad + ":3:") != std::string::npos);
+    CHECK(std::string(e.what()).find("shm_group is a group name") != std::string::npos);
+  }
+}
+
 }  // TEST_SUITE

@@ -33,4 +33,15 @@ TEST_CASE("the shared-memory footprint counts the management segment and every c
   CHECK(shm_bytes(pools) == 66'761'736 + 10 * 168 + 2 * 1064);
 }
 
+TEST_CASE("a shm group limits the payload segment to its members, and no group leaves the segment unlimited") {
+  const auto pools = myoflow::runtime::default_mempools();
+  const std::string limited = myoflow::runtime::render_roudi_toml(pools, "myoflow");
+  const auto segment = limited.find("[[segment]]\n"), keys = limited.find("reader = \"myoflow\"\nwriter = \"myoflow\"\n");
+  REQUIRE(segment != std::string::npos);
+  REQUIRE(keys != std::string::npos);
+  CHECK(keys > segment);
+  CHECK(keys < limited.find("[[segment.mempool]]"));  // keys of the segment, not of a pool
+  CHECK(myoflow::runtime::render_roudi_toml(pools).find("reader") == std::string::npos);
+}
+
 }  // TEST_SUITE

@@ -3,6 +3,7 @@
 //
 //   graph: demo
 //   settings: { roudi: auto, dds_domain: 0, log_dir: /var/log/myoflow/demo, data_dir: /srv/emg }
+//   # shm_group: myoflow   -- only this group's members may reach RouDi and map its segments
 //   nodes:
 //     - id: ingest
 //       stage: ingest                      # the process myoflow-ingest
@@ -56,6 +57,7 @@ struct Graph {
   std::string file;
   std::string roudi = "auto";  // auto: start one unless running; external: must be running
   std::uint32_t dds_domain = 0;
+  std::string shm_group;  // settings.shm_group: the group RouDi runs under and that alone may use it; "" = none
   struct Host {
     std::string address;  // how the other hosts reach it (IPv4 address or DNS name)
     Place place;

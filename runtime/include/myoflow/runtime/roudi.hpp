@@ -19,13 +19,23 @@ bool roudi_running() noexcept;
 /// "my RouDi is gone" (iceoryx 2.0 clients never reconnect) from "a RouDi runs".
 std::uint64_t roudi_identity() noexcept;
 
+/// True if /tmp/roudi exists but this process may not use it (EACCES: RouDi runs under a group,
+/// settings.shm_group, that this user is not in).
+bool roudi_denied() noexcept;
+
 class Roudi {
  public:
   /// Writes the TOML for `pools` to work_dir, starts iox-roudi with it, and waits until it
   /// prints "RouDi is ready for clients". Sets MYOFLOW_IOX_MAX_CHUNK_BYTES in our environment
   /// so the processes we start check loans against these pools. Throws Error(unavailable) if a
   /// RouDi already runs or this one does not come up within timeout_s (its log is quoted).
-  static Roudi start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s = 10);
+  ///
+  /// With a group (settings.shm_group), RouDi runs with it as its group and only its members may
+  /// reach RouDi's socket and map the segments: as root RouDi is started under that group
+  /// (setpriv); otherwise this process's group must already be it (`sg <group> -c ...`), else
+  /// Error(usage) says so. A group that does not exist is Error(usage) too.
+  static Roudi start(const std::vector<Mempool>& pools, const std::string& work_dir, double timeout_s = 10,
+                     const std::string& group = "");
 
   Roudi() = default;
   Roudi(Roudi&&) noexcept = default;

@@ -19,8 +19,9 @@ struct Mempool {
 
 /// Pools for every topic type, ascending; sizes within 1/8 of each other share one pool.
 std::vector<Mempool> default_mempools();
-/// The RouDi TOML for these pools.
-std::string render_roudi_toml(const std::vector<Mempool>& pools);
+/// The RouDi TOML for these pools. With a group, only its members may read and write the payload
+/// segment (iceoryx's segment access control: `reader`/`writer` of the [[segment]]).
+std::string render_roudi_toml(const std::vector<Mempool>& pools, const std::string& group = "");
 /// Payload bytes of the largest chunk the running RouDi offers: MYOFLOW_IOX_MAX_CHUNK_BYTES if
 /// set (whoever starts RouDi with another config sets it), else that of default_mempools().
 std::uint64_t max_chunk_payload_bytes();

@@ -108,8 +108,22 @@ ModelFile parse(std::span<const std::uint8_t> bytes, std::string_view origin);
 /// Throws Error(Exit::data) on I/O failure.
 void save(const ModelFile& model, const std::filesystem::path& path);
 
-/// Reads and parses a model file; origin is the path. Throws Error(Exit::data).
-ModelFile load(const std::filesystem::path& path);
+/// Whether load() checks where a model file lives before it reads it.
+enum class Trust {
+  checked,  // refuse a file that someone other than root or this user could have written
+  any,      // explicitly allowed (a stage's allow_untrusted_model=true, MYOFLOW_ALLOW_UNTRUSTED_MODELS=1)
+};
+
+/// Throws Error(Exit::data) unless the file and every folder above it (as given, and resolved)
+/// belong to root or this user and are not writable by others, nor by a group other than root's
+/// or this process's; a folder with the sticky bit (/tmp) is fine, since nobody can replace an
+/// entry of ours there. A model decides what the classifier outputs: one that another user could
+/// swap is refused, the way ssh refuses a key file others can write.
+void require_trusted(const std::filesystem::path& path);
+
+/// Reads and parses a model file; origin is the path. Checks it first (require_trusted) unless
+/// trust is Trust::any or MYOFLOW_ALLOW_UNTRUSTED_MODELS=1. Throws Error(Exit::data).
+ModelFile load(const std::filesystem::path& path, Trust trust = Trust::checked);
 
 /// Now, UTC, as "YYYY-MM-DDTHH:MM:SSZ".
 std::string utc_now_iso8601();
