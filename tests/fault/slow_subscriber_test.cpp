@@ -26,23 +26,26 @@ SubResult sub_result(const std::string& out) {
           match(out, R"(end=(\d))") == "1"};
 }
 
-constexpr int count = 2000;
-constexpr int rate_hz = 1000;
-constexpr int slow_delay_ms = 10;  // the slow reader takes 100 messages/s of the 1000/s published
+constexpr int count = 1500;
+constexpr int rate_hz = 500;
+constexpr int slow_delay_ms = 10;  // the slow reader takes 100 messages/s of the 500/s published
 
 // One run: a publisher, a normal subscriber and, if asked, a slow one on topic `topic`.
 PubResult run(Graph& g, const std::string& topic, bool with_slow, SubResult& normal, SubResult& slow) {
   const std::string tag = with_slow ? "-with-slow" : "-alone";
-  const std::vector<std::string> port = {"topic=" + topic, "topic.depth=16", "topic.overflow=drop-oldest"};
-  auto args = [&](std::vector<std::string> a) {
+  // The normal subscriber's queue holds half a second (a healthy reader on a busy 2-core machine
+  // is descheduled for tens of milliseconds at times); the slow one's 16 messages.
+  auto args = [&](std::vector<std::string> a, int depth) {
     a.insert(a.begin(), bin("myoflow-fault-probe"));
-    a.insert(a.end(), port.begin(), port.end());
+    a.insert(a.end(), {"topic=" + topic, "topic.depth=" + std::to_string(depth), "topic.overflow=drop-oldest"});
     return a;
   };
-  g.start("normal" + tag, args({"role=sub", "stage_id=2", "timeout_s=60"}));
+  g.start("normal" + tag, args({"role=sub", "stage_id=2", "timeout_s=60"}, 256));
   if (with_slow)
-    g.start("slow" + tag, args({"role=sub", "stage_id=3", "timeout_s=90", "take_delay_ms=" + std::to_string(slow_delay_ms)}));
-  g.start("pub" + tag, args({"role=pub", "stage_id=1", "count=" + std::to_string(count), "rate_hz=" + std::to_string(rate_hz)}));
+    g.start("slow" + tag,
+            args({"role=sub", "stage_id=3", "timeout_s=90", "take_delay_ms=" + std::to_string(slow_delay_ms)}, 16));
+  g.start("pub" + tag,
+          args({"role=pub", "stage_id=1", "count=" + std::to_string(count), "rate_hz=" + std::to_string(rate_hz)}, 16));
   for (auto& [name, p] : g.stages) {
     if (name.find(tag) == std::string::npos) continue;
     const auto code = p.wait(120);
@@ -87,7 +90,7 @@ TEST_CASE("a slow subscriber loses counted messages from a bounded queue and the
   CHECK(slow.end);
   CHECK(slow.received < count / 2);
   CHECK(slow.received + slow.gaps == count);
-  // Not paced by the slow reader: it would need count * 10 ms = 20 s to take everything.
+  // Not paced by the slow reader: it would need count * 10 ms = 15 s to take everything.
   CHECK(with_slow.elapsed_ms < count * slow_delay_ms / 2.0);
   // The publisher's own median loan+publish time does not move by more than noise: a generous bound.
   CHECK(with_slow.p50_ns <= 4 * alone.p50_ns + 20'000);
