@@ -97,16 +97,61 @@ std::string pace_of(const std::string& rate) {
 struct SourceSummary {
   std::string description;
   double sample_rate_hz = 0, signal_s = 0;
+  std::vector<std::size_t> samples;  // per recording played (the last one cut short by a duration)
 };
 SourceSummary summarise_source(const std::string& uri, double duration_s) {
   auto s = ingest::open_source(uri);
-  SourceSummary r{s->info().description, s->info().sample_rate_hz, 0};
+  SourceSummary r{s->info().description, s->info().sample_rate_hz, 0, {}};
   while (auto rec = s->next()) {
+    r.samples.push_back(rec->n_samples());
     r.signal_s += static_cast<double>(rec->n_samples()) / rec->sample_rate_hz;
     if (duration_s > 0 && r.signal_s >= duration_s) break;
   }
   if (duration_s > 0) r.signal_s = std::min(r.signal_s, duration_s);
   return r;
+}
+
+// How many messages the sink should get from the recording: the windows a features stage cuts
+// (window_ms every hop_ms, never across recordings), one message per window for a Prediction
+// sink, one per feature set for a FeatureFrame sink. Known only for a whole source (no duration
+// cut: ingest cuts blocks short at label changes, so where a duration ends is not a window count).
+struct Expected {
+  bool known = false;
+  std::uint64_t messages = 0;
+  std::string how;
+};
+Expected expected_messages(const pipeline::Graph& g, const pipeline::CheckResult& c, const SourceSummary& src,
+                           const std::string& sink_type, double duration_s) {
+  Expected e;
+  const pipeline::Node* features = nullptr;
+  int n_features = 0;
+  for (const auto& n : g.nodes)
+    if (n.stage == "features") {
+      features = &n;
+      ++n_features;
+    }
+  if (n_features != 1 || duration_s > 0 || (sink_type != "Prediction" && sink_type != "FeatureFrame")) return e;
+  auto number = [&](const char* key) {  // NaN unless the whole text is a number
+    const std::string text = param_or_default(*features, c, key);
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    return !text.empty() && end == text.c_str() + text.size() ? v : std::nan("");
+  };
+  const double window_ms = number("window_ms"), hop_ms = number("hop_ms");
+  if (!(window_ms > 0) || !(hop_ms > 0)) return e;
+  const auto w = static_cast<std::size_t>(std::llround(window_ms * src.sample_rate_hz / 1e3));
+  const auto h = static_cast<std::size_t>(std::llround(hop_ms * src.sample_rate_hz / 1e3));
+  if (w == 0 || h == 0) return e;
+  std::uint64_t windows = 0;
+  for (const auto n : src.samples) windows += n >= w ? (n - w) / h + 1 : 0;
+  std::size_t sets = 1;
+  if (sink_type == "FeatureFrame")
+    for (const char ch : param_or_default(*features, c, "sets")) sets += ch == ',' ? 1 : 0;
+  e.known = true;
+  e.messages = windows * sets;
+  e.how = fmt::format("{} windows of {} samples every {} in the {} recordings played{}", windows, w, h,
+                      src.samples.size(), sets > 1 ? fmt::format(", {} feature sets each", sets) : std::string());
+  return e;
 }
 
 // CPU seconds (user + system) a live process has used so far; 0 if it is gone.
@@ -377,6 +422,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   const std::string sink_type = param_or_default(sink_node, checked, "type");
   const SourceSummary src = summarise_source(source, o.duration_s);
   const auto delays = algorithmic_delay(resolved, checked, sink_node.id, src.sample_rate_hz);
+  const Expected expected = expected_messages(resolved, checked, src, sink_type, o.duration_s);
 
   std::filesystem::create_directories(o.out_dir);
   const std::string out = std::filesystem::absolute(o.out_dir).string();
@@ -423,20 +469,23 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   std::string runs_csv =
       "run,messages,markers,incomplete,other_path,span_s,msg_per_s,published_upstream,received,lost,sink_gaps,"
       "sink_out_of_order,sink_refused,graph_dropped,graph_gaps,sum_mismatches,max_abs_residual_ns,clock_resolution_ns,"
-      "mean_sum_us,mean_end_to_end_us,wall_s,load_1min_after\n";
+      "mean_sum_us,mean_end_to_end_us,wall_s,load_1min_after,expected,missing\n";
   for (const auto& r : runs) {
     const auto& l = r.latency;
     double mean_sum = 0;
     for (const auto& s : l.series)
       if (s.kind != "end to end") mean_sum += sink::quantiles(s.ns).mean / 1e3;
     const double mean_e2e = sink::quantiles(l.series.back().ns).mean / 1e3;
-    runs_csv += fmt::format("{},{},{},{},{},{:.3f},{:.2f},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{:.1f},{}\n", r.name,
+    runs_csv += fmt::format("{},{},{},{},{},{:.3f},{:.2f},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{:.1f},{},{},{}\n", r.name,
                             l.messages, l.markers, l.incomplete, l.other_path, l.span_s(), l.throughput_hz(),
                             r.published_upstream, r.sink_row.messages,
                             static_cast<std::int64_t>(r.published_upstream) - static_cast<std::int64_t>(r.sink_row.messages),
                             r.sink_row.gaps, r.sink_row.out_of_order, r.sink_row.dropped, r.dropped_in_graph,
                             r.gaps_in_graph, l.sum_mismatches, l.max_abs_residual_ns, tolerance_ns, mean_sum, mean_e2e,
-                            r.wall_s, r.load_after);
+                            r.wall_s, r.load_after, expected.known ? std::to_string(expected.messages) : std::string(),
+                            expected.known ? std::to_string(static_cast<std::int64_t>(expected.messages) -
+                                                            static_cast<std::int64_t>(l.messages))
+                                           : std::string());
   }
   std::ofstream(out + "/runs.csv") << runs_csv;
 
@@ -478,12 +527,12 @@ int run_bench_latency(const BenchLatencyOptions& o) {
                       mean_sum / 1e3, sink::quantiles(l.series.back().ns).mean / 1e3);
   }
   md += "\n## Throughput, drops and gaps\n\n";
-  md += "| run | messages | over s | msg/s | published to the sink | received | lost | gaps at the sink | out of "
+  md += "| run | messages | expected | over s | msg/s | published to the sink | received | lost | gaps at the sink | out of "
         "order | refused | dropped in the graph | gaps in the graph | wall s | load after |\n"
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : runs)
-    md += fmt::format("| {} | {} | {:.2f} | {:.1f} | {}{} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {} |\n", r.name,
-                      r.latency.messages, r.latency.span_s(), r.latency.throughput_hz(), r.published_upstream,
+    md += fmt::format("| {} | {} | {} | {:.2f} | {:.1f} | {}{} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {} |\n", r.name,
+                      r.latency.messages, expected.known ? std::to_string(expected.messages) : "?", r.latency.span_s(), r.latency.throughput_hz(), r.published_upstream,
                       r.published_final ? "" : " (not final)", r.sink_row.messages,
                       static_cast<std::int64_t>(r.published_upstream) - static_cast<std::int64_t>(r.sink_row.messages),
                       r.sink_row.gaps, r.sink_row.out_of_order, r.sink_row.dropped, r.dropped_in_graph, r.gaps_in_graph,
@@ -494,6 +543,17 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   md += "); \"dropped\" and \"gaps\" in the graph sum every port of every stage, from each stage's last StageStats "
         "(`<run>/stages.csv`); \"load after\" is the machine's 1-minute load average as the run ended (other work "
         "on the machine shows there; this one has " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) + " CPUs).";
+  md += expected.known ? " Expected: " + expected.how + "."
+                       : " Expected: not known (a --duration cut, or no single features stage before a Prediction or "
+                         "FeatureFrame sink).";
+  for (const auto& r : runs) {
+    std::string where;
+    for (const auto& s : r.stages)
+      if (s.dropped + s.gaps > 0)
+        where += fmt::format("{}{} {} {}: {} dropped, {} gaps", where.empty() ? "" : "; ", s.node, s.direction, s.topic,
+                             s.dropped, s.gaps);
+    if (!where.empty()) md += fmt::format(" Where, {}: {}.", r.name, where);
+  }
   for (const auto& r : runs)
     if (r.latency.incomplete + r.latency.other_path > 0)
       md += fmt::format(" {}: {} messages with an unstamped trace entry and {} through another path were left out.",
