@@ -408,9 +408,13 @@ int launch(const Graph& given, const LaunchOptions& o) {
         if (r.done) continue;
         const auto code = r.process.wait(0);
         if (!code) continue;
-        if (*code != 0 && r.node->respawn == "on-failure" && r.restarts < 5) {
+        // 75: the node's RouDi went away (an external one: ours is handled above). It asks to be
+        // started again, whatever its respawn policy; it then waits roudi_wait_s for a RouDi.
+        const bool tempfail = *code == static_cast<int>(Exit::tempfail);
+        if (*code != 0 && (r.node->respawn == "on-failure" || tempfail) && r.restarts < 5) {
           const int backoff_ms = 250 << r.restarts;
-          log::warn("{} exited with {}: respawn {} in {} ms", r.node->id, *code, r.restarts + 1, backoff_ms);
+          log::warn("{} exited with {}{}: respawn {} in {} ms", r.node->id, *code,
+                    tempfail ? " (its RouDi went away)" : "", r.restarts + 1, backoff_ms);
           if (auto* b = board.find(r.node->id)) b->state = "respawning";
           std::this_thread::sleep_for(std::chrono::milliseconds(backoff_ms));
           ++r.restarts;

@@ -77,3 +77,39 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
 }
 
 }  // TEST_SUITE
+
+TEST_SUITE("fault.roudi_kill") {
+
+TEST_CASE("under an external RouDi that is killed and started again every node exits with 75 and is respawned") {
+  const std::string dir = fresh_dir("fault-roudi-external");
+  auto first = Roudi::start(default_mempools(), dir);  // sets MYOFLOW_IOX_MAX_CHUNK_BYTES for the launch
+  std::string text = graph;
+  text.replace(text.find("roudi: auto"), 11, "roudi: external");
+  Launch l(dir + "/launch", write_graph(dir, "roudi-external", text), {});
+  REQUIRE_MESSAGE(l.wait_ready("ingest"), text_of(l.log));
+  REQUIRE_MESSAGE(wait_for_text(l.work + "/sink.log", " msg/s", 30), l.node_log("sink"));
+  REQUIRE(::kill(first.pid(), SIGKILL) == 0);
+  for (int i = 0; i < 100 && !first.exited(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  REQUIRE(first.exited().has_value());
+  // What a service manager does: a new RouDi, a moment later.
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  fs::create_directories(dir + "/second");
+  auto second = Roudi::start(default_mempools(), dir + "/second");
+
+  const auto code = l.process.wait(120);
+  REQUIRE(code.has_value());
+  const std::string log = text_of(l.log);
+  REQUIRE_MESSAGE(*code == 0, log);
+  for (const char* node : {"sink", "features", "filter", "ingest"}) {
+    CHECK_MESSAGE(log.find(std::string(node) + " exited with 75 (its RouDi went away): respawn 1") != std::string::npos,
+                  node << ":\n" << log);
+    CHECK(count_of(log, std::string(node) + " ready (pid") == 2);
+  }
+  CHECK(l.node_out("sink").find("stopped before end of stream") == std::string::npos);
+  CHECK(l.node_out("sink").find("sink: ") != std::string::npos);
+  second.stop();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(processes("myoflow").empty());
+}
+
+}  // TEST_SUITE

@@ -6,7 +6,8 @@
 // stream drains through the graph), and on SIGINT/SIGTERM stop the nodes upstream first,
 // killing what does not stop in time. Nothing it started outlives it. If the RouDi it started
 // dies, it starts a new one and every node still running again (iceoryx 2.0 clients cannot
-// reconnect), up to 3 times; then it stops the graph with Exit::tempfail (75).
+// reconnect), up to 3 times; then it stops the graph with Exit::tempfail (75). A node that
+// exits with 75 by itself (an external RouDi went away) is respawned whatever its policy.
 //
 // Before it starts anything it runs the preflight (preflight.hpp): RouDi's pools against the
 // graph, /dev/shm space, the DDS configuration in effect; and it stops what an earlier launch
