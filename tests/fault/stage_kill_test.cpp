@@ -83,4 +83,29 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
   CHECK(processes("iox-roudi").empty());
 }
 
+TEST_CASE("on a blocking edge a killed subscriber does not hold its publisher for good and the stream goes on to its end") {
+  // The raw edge lossless (overflow: block), as in selfcal.yaml: the killed filter's full queue
+  // holds ingest until RouDi's monitoring removes the dead process; then ingest goes on.
+  std::string text = graph;
+  text.replace(text.find("params: { in: raw, out: filtered,"), 33, "params: { in: raw, in.overflow: block, out: filtered,");
+  text.replace(text.find("out: raw, pace: x4"), 18, "out: raw, out.overflow: block, pace: x4");
+  const std::string dir = fresh_dir("fault-stage-kill-block");
+  Launch l(dir, write_graph(dir, "stage-kill-block", text), {});
+  REQUIRE_MESSAGE(l.wait_ready("ingest"), text_of(l.log));
+  REQUIRE_MESSAGE(wait_for_text(l.work + "/sink.log", " msg/s", 30), l.node_log("sink"));
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const pid_t filter = pid_of("myoflow-filter");
+  REQUIRE(filter > 0);
+  ::kill(filter, SIGKILL);
+  const auto code = l.process.wait(120);
+  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(*code == 0, text_of(l.log));
+  CHECK(text_of(l.log).find("filter exited with 137: respawn 1") != std::string::npos);
+  const std::string ingest = l.node_log("ingest");
+  CHECK(match(ingest, R"(published \d+ blocks of (\d+) recordings)") == "11");
+  CHECK(l.node_out("sink").find("stopped before end of stream") == std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(processes("myoflow").empty());
+}
+
 }  // TEST_SUITE
