@@ -29,8 +29,9 @@ double number(const pipeline::Node& n, const pipeline::CheckResult& checked, con
   auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(v)) {
     const auto* p = n.param(key);
-    throw Error(Exit::usage, "{}node '{}': {}={} is not a number", p ? p->place.file + ":" + std::to_string(p->place.line) + ": " : "",
-                n.id, key, text);
+    std::string where;  // file:line: of a parameter written in a graph file; an override has no line
+    if (p != nullptr) where = p->place.line > 0 ? fmt::format("{}:{}: ", p->place.file, p->place.line) : p->place.file + ": ";
+    throw Error(Exit::usage, "{}node '{}': {}={} is not a number", where, n.id, key, text);
   }
   return v;
 }
