@@ -1,8 +1,10 @@
 # Benchmark: live classification at the recording's real rate, for `myoflow bench latency`
 # (docs/benchmarks.md): the whole bundled test block (44 recordings, 210 s of real EMG) through
 #   ingest -> filter (20-495 Hz) -> features (tsd) -> infer (an LDA) -> sink
-# The sink records every message's trace when bench latency asks it to (records=). The model is
-# not shipped; calibrate one on the train block first:
+# The sink records every message's trace when bench latency asks it to (records=). Every edge is
+# lossless (overflow: block, 64 deep), so that every window is measured: a stage that falls behind
+# shows as queueing in the hops instead of as windows missing. The model is not shipped; calibrate
+# one on the train block first:
 #   myoflow extract --source 'bundled:?split=train' --features tsd --out models/bench-train
 #   myoflow model fit-lda --features models/bench-train/tsd.npy --labels models/bench-train/labels.npy \
 #                         --feature-set tsd --out models/bench-lda.myom
@@ -14,16 +16,19 @@ settings:
 nodes:
   - id: sink
     stage: sink
-    params: { in: predictions, type: Prediction, in.depth: 64 }
+    params: { in: predictions, type: Prediction, in.depth: 64, in.overflow: block }
   - id: infer
     stage: infer
-    params: { in: features, out: predictions, model_file: models/bench-lda.myom, wait_for_subscribers_s: 10 }
+    params: { in: features, out: predictions, model_file: models/bench-lda.myom, in.depth: 64, in.overflow: block,
+              out.overflow: block, wait_for_subscribers_s: 10 }
   - id: features
     stage: features
-    params: { in: filtered, out: features, sets: tsd, wait_for_subscribers_s: 10 }
+    params: { in: filtered, out: features, sets: tsd, in.depth: 64, in.overflow: block, out.overflow: block,
+              wait_for_subscribers_s: 10 }
   - id: filter
     stage: filter
-    params: { in: raw, out: filtered, wait_for_subscribers_s: 10 }
+    params: { in: raw, out: filtered, in.depth: 64, in.overflow: block, out.overflow: block,
+              wait_for_subscribers_s: 10 }
   - id: ingest
     stage: ingest
-    params: { source: "bundled:?split=test", out: raw, pace: realtime }
+    params: { source: "bundled:?split=test", out: raw, out.overflow: block, pace: realtime }
