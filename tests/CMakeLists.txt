@@ -9,9 +9,9 @@ file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/
 add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS} ${PROJECT_SOURCE_DIR}/tools/myoflow/statistics.cpp
                ${PROJECT_SOURCE_DIR}/tools/myoflow/algorithmic_delay.cpp)
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
-                      myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline)
+                      myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record)
 # The pipeline tests ask the stage executables to describe themselves.
-add_dependencies(myoflow_unit_tests myoflow myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink myoflow-relabel myoflow-adapt)
+add_dependencies(myoflow_unit_tests myoflow myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink myoflow-relabel myoflow-adapt myoflow-record)
 # Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.
 target_compile_definitions(myoflow_unit_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow_unit_tests)
@@ -24,15 +24,17 @@ target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding
 myoflow_warnings(myoflow-test-peer)
 
 add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
-               integration/transport_test.cpp integration/selfcal_test.cpp integration/bench_latency_test.cpp integration/security_test.cpp)
-target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features myoflow::sink)
+               integration/transport_test.cpp integration/selfcal_test.cpp integration/bench_latency_test.cpp integration/security_test.cpp
+               integration/record_test.cpp)
+target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features myoflow::sink
+                      myoflow::ingest myoflow::record)
 # The example plug-in, built out of tree against an installed copy by the plugin_built fixture.
 set(MYOFLOW_PLUGIN_SCRATCH ${CMAKE_CURRENT_BINARY_DIR}/plugin-example)
 target_compile_definitions(myoflow_integration_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            MYOFLOW_PLUGIN_SCRATCH="${MYOFLOW_PLUGIN_SCRATCH}")
 myoflow_warnings(myoflow_integration_tests)
 add_dependencies(myoflow_integration_tests myoflow-test-peer myoflow myoflow-ingest myoflow-relay myoflow-sink
-                 myoflow-filter myoflow-features myoflow-infer myoflow-relabel myoflow-adapt)
+                 myoflow-filter myoflow-features myoflow-infer myoflow-relabel myoflow-adapt myoflow-record)
 set_target_properties(myoflow_integration_tests PROPERTIES
   CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
 doctest_discover_tests(myoflow_integration_tests TEST_PREFIX "integration: "

@@ -1,12 +1,12 @@
 # myoflow::ingest — sources of recordings (datasets, CSV/NPY, the bundled recording, synthetic); myoflow-ingest;
-# myoflow-bundle (packs a 3DC participant into a bundle).
+# myoflow-bundle (packs a 3DC participant into a bundle). rec: reads myoflow::record's recordings.
 find_package(ZLIB REQUIRED)
 
 file(GLOB MYOFLOW_INGEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_ingest ${MYOFLOW_INGEST_SOURCES})
 add_library(myoflow::ingest ALIAS myoflow_ingest)
 target_include_directories(myoflow_ingest PUBLIC include)
-target_link_libraries(myoflow_ingest PUBLIC myoflow::schemas myoflow::runtime PRIVATE ZLIB::ZLIB)
+target_link_libraries(myoflow_ingest PUBLIC myoflow::schemas myoflow::runtime PRIVATE myoflow::record ZLIB::ZLIB)
 # Where bundled: looks by default (MYOFLOW_BUNDLED in the environment overrides it).
 target_compile_definitions(myoflow_ingest PRIVATE
   MYOFLOW_BUNDLED_DEFAULT="${PROJECT_SOURCE_DIR}/data/bundled/3dc-participant1.myob")

@@ -168,7 +168,7 @@ void run(Node& node) {
         while (auto m = sub->take()) {
           ++n;
           try {
-            w.append(i, &*m, recorded_bytes(*m), realtime_ns(), m->hdr.seq, m.t_taken_ns());
+            w.append(i, &*m, recorded_bytes(*m), realtime_ns(), m.t_taken_ns());
           } catch (const Error& e) {
             ++in.dropped;
             if ((in.dropped & (in.dropped - 1)) == 0)  // the 1st, 2nd, 4th, ...: loud but bounded

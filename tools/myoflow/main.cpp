@@ -4,6 +4,7 @@
 
 #include "bench_latency.hpp"
 #include "commands.hpp"
+#include "record_cmd.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -240,6 +241,18 @@ int main(int argc, char** argv) {
   launch->add_option("--host", lo.host, "multi-host graph: which of its settings.hosts this is (default: the hostname)");
   launch->add_flag("--preflight", lo.preflight_only, "check the graph and the machine (pools, /dev/shm, DDS), start nothing");
 
+  auto* record_cmd = app.add_subcommand("record", "recordings of myoflow-record: show one, export it (docs/record.md)");
+  record_cmd->require_subcommand(1);
+  tool::RecordInfoOptions ri;
+  auto* record_info = record_cmd->add_subcommand("info", "header, streams, counts, index, torn tail or damage of a recording");
+  record_info->add_option("recording", ri.path, "a .myorec segment or the folder of a recording")->required();
+  tool::RecordExportOptions re;
+  auto* record_export = record_cmd->add_subcommand("export", "a recording's messages as .npy arrays or CSV, one set per topic");
+  record_export->add_option("recording", re.path, "a .myorec segment or the folder of a recording")->required();
+  record_export->add_option("--out", re.out, "output folder")->required();
+  record_export->add_option("--format", re.format, "npy or csv")->capture_default_str();
+  record_export->add_option("--topic", re.topics, "only these topics (repeat the option)");
+
   auto* version = app.add_subcommand("version", "print the version and schema version");
 
   CLI11_PARSE(app, argc, argv);
@@ -290,6 +303,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (feat_check->parsed()) return tool::run_features_check(fc);
+    if (record_info->parsed()) return tool::run_record_info(ri);
+    if (record_export->parsed()) return tool::run_record_export(re);
     if (version->parsed()) {
       fmt::print("myoflow {} (schema version {})\n", MYOFLOW_VERSION, msg::schema_version);
       return 0;

@@ -16,6 +16,7 @@
 #include "myoflow/ingest/generic.hpp"
 #include "myoflow/ingest/kanoga.hpp"
 #include "myoflow/ingest/longterm3dc.hpp"
+#include "myoflow/ingest/rec.hpp"
 #include "myoflow/ingest/synthetic.hpp"
 #include "myoflow/ingest/uri.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -237,6 +238,20 @@ std::unique_ptr<Source> open_bundled_uri(const Uri& u) {
   return src;
 }
 
+std::unique_ptr<Source> open_rec_uri(const Uri& u) {
+  const Query q(u, {"topic", "damaged", "channels", "rate_hz"});
+  q.require_path("recording (a .myorec segment or its folder)");
+  RecSelection s;
+  s.topic = q.str("topic", "");
+  const std::string damaged = q.str("damaged", "refuse");
+  if (damaged != "refuse" && damaged != "skip")
+    throw Error(Exit::usage, "source '{}': damaged={} is not refuse or skip", u.text, damaged);
+  s.skip_damaged = damaged == "skip";
+  auto src = open_rec(u.path, s);
+  q.expect("recorded", src->info().n_channels, src->info().sample_rate_hz);
+  return src;
+}
+
 std::unique_ptr<Source> open_synthetic_uri(const Uri& u) {
   const Query q(u, {"channels", "rate_hz", "gestures", "gesture_s", "transition_s", "amplitude", "shift", "drift",
                     "order", "seed", "day", "days", "duration_s"});
@@ -290,8 +305,9 @@ std::unique_ptr<Source> open_source(std::string_view text) {
   if (u.scheme == "npy") return open_npy(u);
   if (u.scheme == "bundled") return open_bundled_uri(u);
   if (u.scheme == "synthetic") return open_synthetic_uri(u);
+  if (u.scheme == "rec") return open_rec_uri(u);
   throw Error(Exit::usage, "source '{}': scheme '{}' is not known; known: 3dc, longterm3dc, kanoga, csv, npy, bundled, "
-              "synthetic (docs/ingest.md)", text, u.scheme);
+              "synthetic, rec (docs/ingest.md)", text, u.scheme);
 }
 
 std::vector<Recording> read_all(Source& source) {

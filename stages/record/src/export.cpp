@@ -116,11 +116,11 @@ class Exporter {
     common(r, m.hdr, recorded);
     fields(r, m);
     Group& g = group(topic, r);
+    if constexpr (std::is_same_v<T, msg::SampleBlock>) return add_samples(topic, g, r, m);
     if (g.rows > 0 && r.n_data != g.n_data)
       throw Error(Exit::data, "recording: topic '{}'{}: {} changes from {} to {} at seq {}; export cannot make one "
                   "array of it", topic, r.group.empty() ? "" : " " + r.group, r.data_name, g.n_data, r.n_data, m.hdr.seq);
     g.n_data = r.n_data;
-    if constexpr (std::is_same_v<T, msg::SampleBlock>) return add_samples(topic, g, r, m);
     if constexpr (std::is_same_v<T, msg::ModelUpdate>) write_model(topic, m);
     if (format_ == ExportFormat::csv) {
       if (g.rows == 0) csv_header(g, r, r.n_data);

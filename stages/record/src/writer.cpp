@@ -18,6 +18,7 @@
 #include "myoflow/runtime/crc32.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
+#include "myoflow/schemas.hpp"
 
 namespace myoflow::record {
 namespace {
@@ -196,7 +197,7 @@ void Writer::write_record(Kind kind, std::uint32_t stream, const void* a, std::s
 }
 
 void Writer::append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns,
-                    std::uint64_t seq, std::int64_t now_mono_ns) {
+                    std::int64_t now_mono_ns) {
   if (stream >= streams_.size() || bytes > streams_[stream].type_bytes)
     throw Error(Exit::software, "recording: stream {} with {} bytes does not fit the stream table", stream, bytes);
   if (fd_ < 0) open_segment(now_mono_ns);
@@ -213,14 +214,18 @@ void Writer::append(std::uint32_t stream, const void* message, std::uint32_t byt
   }
   const std::uint64_t offset = size_;
   write_record(Kind::message, stream, message, bytes, nullptr, 0, t_ns);
+  std::uint64_t seq = 0;  // where the reader finds it too (reader.cpp)
+  if (bytes >= offsetof(msg::Header, seq) + sizeof seq)
+    std::memcpy(&seq, static_cast<const unsigned char*>(message) + offsetof(msg::Header, seq), sizeof seq);
   pending_.push_back({offset, seq, t_ns, stream, bytes});
   ++seg_messages_;
   ++counts_[stream].messages;
   ++stats_.messages;
   ++unsynced_;
   if (pending_.size() == cfg_.index_every) write_index();
-  if (cfg_.fsync.mode == FsyncPolicy::Mode::every && unsynced_ >= cfg_.fsync.every) sync();
-  else if (cfg_.fsync.mode == FsyncPolicy::Mode::interval && now_mono_ns - last_sync_ns_ >= cfg_.fsync.interval_ns) sync();
+  if (cfg_.fsync.mode == FsyncPolicy::Mode::every && unsynced_ >= cfg_.fsync.every) sync(now_mono_ns);
+  else if (cfg_.fsync.mode == FsyncPolicy::Mode::interval && now_mono_ns - last_sync_ns_ >= cfg_.fsync.interval_ns)
+    sync(now_mono_ns);
 }
 
 void Writer::tick(std::int64_t now_mono_ns) {
@@ -231,7 +236,7 @@ void Writer::tick(std::int64_t now_mono_ns) {
     return;
   }
   if (cfg_.fsync.mode == FsyncPolicy::Mode::interval && unsynced_ > 0 && now_mono_ns - last_sync_ns_ >= cfg_.fsync.interval_ns)
-    sync();
+    sync(now_mono_ns);
 }
 
 void Writer::set_losses(std::uint32_t stream, std::uint64_t input_gaps, std::uint64_t input_dropped) noexcept {
@@ -252,7 +257,7 @@ void Writer::write_index() {
   pending_.clear();
 }
 
-void Writer::sync() {
+void Writer::sync(std::int64_t now_mono_ns) {
   const std::int64_t t0 = runtime::now_ns();
   if (::fdatasync(fd_) != 0) {
     ++stats_.write_errors;
@@ -263,7 +268,7 @@ void Writer::sync() {
   ++stats_.syncs;
   stats_.synced_messages = stats_.messages;
   unsynced_ = 0;
-  last_sync_ns_ = t1;
+  last_sync_ns_ = now_mono_ns;
 }
 
 void Writer::close_segment(CloseReason why) {
@@ -274,7 +279,7 @@ void Writer::close_segment(CloseReason why) {
   t.n_streams = static_cast<std::uint32_t>(streams_.size());
   t.reason = static_cast<std::uint32_t>(why);
   write_record(Kind::trailer, 0, &t, sizeof t, counts_.data(), counts_.size() * sizeof(StreamCount), realtime_ns());
-  sync();
+  sync(runtime::now_ns());
   ::close(fd_);
   fd_ = -1;
 }

@@ -25,6 +25,8 @@ struct Recording {
   double sample_rate_hz = 0.0;
   std::vector<float> samples;        // [sample][channel], interleaved; n_samples() * n_channels
   std::vector<std::int32_t> labels;  // [sample]: ground-truth gesture, -1 where unknown
+  std::uint64_t first_sample = 0;    // index of samples[0] in its recording: 0 but for a rec: replay
+                                     // that resumes a recording after a gap in what was recorded
 
   std::size_t n_samples() const noexcept { return n_channels == 0 ? 0 : samples.size() / n_channels; }
   /// Sample s of channel c (no bounds check).

@@ -35,6 +35,13 @@
 //     channels=[10]  rate_hz=[1000]  gestures=[11]  gesture_s=[5]  transition_s=[0]  amplitude=[100]
 //     shift=[0] (channels of rotation per day)  drift=[0] (log-gain step per day)  order=protocol|shuffled
 //     seed=[1]  day=[0]  days=[1]  duration_s=[one pass through the gestures]
+//   rec:<file or folder>  a recording written by myoflow-record (record/reader.hpp, docs/record.md):
+//     its SampleBlocks as recordings again, so that ingest with the same block_ms publishes the
+//     same blocks bit for bit: samples, channels, rate, labels, session and recording ids,
+//     first_sample_index, and seq from 0 when nothing was lost while recording.
+//     topic=[the only SampleBlock stream]  damaged=refuse|skip [refuse]  channels=  rate_hz= (checks)
+//     A torn tail is reported (file, offset) and what precedes it replayed; damage in the middle
+//     refuses the recording unless damaged=skip, which replays the whole records around it.
 //
 // Every dataset scheme also takes channels= and rate_hz= as checks: a value that contradicts the
 // dataset throws Error(Exit::data). Orders: `protocol` is the dataset's own nesting in the order
@@ -61,6 +68,7 @@ struct SourceInfo {
   std::uint32_t n_channels = 0;
   double sample_rate_hz = 0.0;
   std::size_t n_recordings = 0;  // how many next() yields before std::nullopt
+  std::uint32_t block_samples = 0;  // rec: the recorded blocks' size (the longest), to cut them alike; else 0
 };
 
 class Source {

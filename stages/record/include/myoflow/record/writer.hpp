@@ -5,7 +5,7 @@
 // and reports that tail instead of misreading it.
 //
 //   record::Writer w({.dir = "rec", .fsync = record::parse_fsync("every:1")}, {{"raw", "SampleBlock", sizeof(msg::SampleBlock), msg::schema_version}});
-//   w.append(0, &block, sizeof block, now_unix_ns(), block.hdr.seq);   // one write(2) per message
+//   w.append(0, &block, sizeof block, now_unix_ns(), now_ns());        // one write(2) per message
 //   w.tick(now_ns());                                                  // between messages: interval fsync, rotation by time
 //   w.close();                                                         // index, trailer, fdatasync
 //
@@ -79,11 +79,11 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  /// Appends one message of stream `stream` (bytes <= its type_bytes). t_ns: CLOCK_REALTIME
-  /// when it was taken. seq: its Header.seq (for the index). now_mono_ns: for rotate_s and the
-  /// interval policy (CLOCK_MONOTONIC). Throws Error(Exit::unavailable) if it cannot be written.
-  void append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns, std::uint64_t seq,
-              std::int64_t now_mono_ns);
+  /// Appends one message of stream `stream` (bytes <= its type_bytes; a topic type, so its
+  /// Header.seq, read for the index, is at byte 8). t_ns: CLOCK_REALTIME when it was taken.
+  /// now_mono_ns: for rotate_s and the interval policy (CLOCK_MONOTONIC). Throws
+  /// Error(Exit::unavailable) if it cannot be written.
+  void append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns, std::int64_t now_mono_ns);
   /// Interval fsync and rotation by time while no message comes.
   void tick(std::int64_t now_mono_ns);
   /// Input losses to put in the trailers (the recorder's seq gaps and write drops per stream).
@@ -101,7 +101,7 @@ class Writer {
   void write_record(Kind kind, std::uint32_t stream, const void* a, std::size_t an, const void* b, std::size_t bn,
                     std::int64_t t_ns);
   void write_index();
-  void sync();
+  void sync(std::int64_t now_mono_ns);  // now: the caller's clock, for the interval policy
 
   WriterConfig cfg_;
   std::vector<StreamSpec> streams_;
