@@ -160,17 +160,23 @@ struct AdaptOptions {
 int run_adapt(const AdaptOptions& o);
 
 struct EvaluateOptions {
-  std::string protocol = "kanoga-crossday";  // 3dc-within | kanoga-crossday
-  std::string data;                          // the dataset's root folder
+  std::string protocol = "kanoga-crossday";  // protocol_names()
+  std::string data;                          // the dataset's root folder (3dc-within: or a bundle)
   std::vector<int> participants = {1, 2, 3, 4, 5};          // 3dc-within
-  std::vector<std::string> archs;                           // 3dc-within (default: lda, tsd-dnn, convnet)
+  std::vector<std::string> archs;                           // 3dc-within (default: every classifier)
   std::vector<int> subjects = {1, 2, 3};                    // kanoga-crossday
   std::vector<int> days = {2, 3, 5, 8, 12, 16, 20, 25, 30};  // kanoga-crossday
   std::vector<std::string> methods;                         // kanoga-crossday (default: all)
   std::uint64_t seed = 1;
   int max_epochs = 0;
+  bool quick = false;  // one participant, few cycles/days, 3 epochs: seconds, for CI
+  bool lists_given = false;  // --participants/--subjects/--days given: --quick keeps them (else it takes the first)
+  int jobs = 2;        // participants run in parallel on this many threads (same results)
+  std::string paper_dir;  // the paper's tables; "": the repository's tools/myoflow/paper
   std::string out_dir = "results/evaluate";
 };
+/// The protocols run_evaluate knows.
+const std::vector<std::string>& protocol_names();
 int run_evaluate(const EvaluateOptions& o);
 
 }  // namespace myoflow::tool

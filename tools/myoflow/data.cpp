@@ -15,36 +15,10 @@
 
 namespace myoflow::tool {
 
-LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes) {
-  LoadedData out;
-  std::vector<float> x;
-  if (std::filesystem::is_directory(spec.source)) {
-    adapt::Extracted e = adapt::read_extracted(spec.source, spec.features);
-    out.shape = std::move(e.shape);
-    x = std::move(e.data.x);
-    out.labels = std::move(e.data.y);
-    out.data.recording = std::move(e.data.recording);
-    out.description = spec.source;
-  } else {
-    ExtractOptions o;
-    o.source = spec.source;
-    o.sets = {spec.features};
-    o.options = spec.options;
-    o.filter = spec.filter;
-    o.window_ms = spec.window_ms;
-    o.hop_ms = spec.hop_ms;
-    Extracted e = extract(o);
-    out.shape = e.shapes.at(0);
-    x = std::move(e.values.at(0));
-    out.labels = std::move(e.labels);
-    for (std::size_t i = 0; i < out.labels.size(); ++i) out.data.recording.push_back(e.windows[4 * i + 1]);
-    out.n_channels = e.n_channels;
-    out.sample_rate_hz = e.sample_rate_hz;
-    out.description = e.description;
-  }
+namespace {
+void finish(LoadedData& out, const std::vector<std::int32_t>& classes, const std::string& what) {
   out.data.example_size = 1;
   for (auto d : out.shape) out.data.example_size *= d;
-  out.data.x = std::move(x);
   std::vector<std::int32_t> ids = classes;
   if (ids.empty()) {
     const std::set<std::int32_t> found(out.labels.begin(), out.labels.end());
@@ -52,8 +26,57 @@ LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& clas
       if (v >= 0) ids.push_back(v);
   }
   out.data.y = adapt::class_indices(out.labels, ids);
-  adapt::check(static_cast<const adapt::Examples&>(out.data), spec.source.c_str());
+  adapt::check(static_cast<const adapt::Examples&>(out.data), what.c_str());
+}
+}  // namespace
+
+std::vector<LoadedData> load_sets(const DataSpec& spec, const std::vector<std::string>& sets,
+                                  const std::vector<std::int32_t>& classes) {
+  std::vector<LoadedData> out(sets.size());
+  if (std::filesystem::is_directory(spec.source)) {
+    for (std::size_t s = 0; s < sets.size(); ++s) {
+      adapt::Extracted e = adapt::read_extracted(spec.source, sets[s]);
+      out[s].shape = std::move(e.shape);
+      out[s].data.x = std::move(e.data.x);
+      out[s].labels = std::move(e.data.y);
+      out[s].data.recording = std::move(e.data.recording);
+      out[s].description = spec.source;
+      finish(out[s], classes, spec.source);
+    }
+    return out;
+  }
+  ExtractOptions o;
+  o.source = spec.source;
+  o.sets = sets;
+  o.options = spec.options;
+  o.filter = spec.filter;
+  o.window_ms = spec.window_ms;
+  o.hop_ms = spec.hop_ms;
+  Extracted e = extract(o);
+  for (std::size_t s = 0; s < sets.size(); ++s) {
+    out[s].shape = e.shapes.at(s);
+    out[s].data.x = std::move(e.values.at(s));
+    out[s].labels = e.labels;
+    for (std::size_t i = 0; i < e.labels.size(); ++i) out[s].data.recording.push_back(e.windows[4 * i + 1]);
+    out[s].n_channels = e.n_channels;
+    out[s].sample_rate_hz = e.sample_rate_hz;
+    out[s].description = e.description;
+    finish(out[s], classes, spec.source);
+  }
   return out;
+}
+
+LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes) {
+  return std::move(load_sets(spec, {spec.features}, classes).at(0));
+}
+
+adapt::Dataset with_classes(const LoadedData& d, const std::vector<std::int32_t>& classes, const char* what) {
+  adapt::Dataset all;
+  all.example_size = d.data.example_size;
+  all.x = d.data.x;
+  all.recording = d.data.recording;
+  all.y = adapt::class_indices(d.labels, classes);
+  return labelled_only(all, what);
 }
 
 DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source) {
@@ -103,7 +126,7 @@ Eigen::MatrixXd as_matrix(const adapt::Examples& e) {
   Eigen::MatrixXd X(static_cast<Eigen::Index>(e.size()), static_cast<Eigen::Index>(e.example_size));
   for (std::size_t i = 0; i < e.size(); ++i)
     for (std::size_t j = 0; j < e.example_size; ++j)
-      X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = e.example(i)[j];
+      X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = static_cast<double>(e.example(i)[j]);
   return X;
 }
 

@@ -37,6 +37,14 @@ struct LoadedData {
 /// id found, ascending.
 LoadedData load_data(const DataSpec& spec, const std::vector<std::int32_t>& classes = {});
 
+/// Several feature sets of one source in one pass (spec.features is ignored): one LoadedData per
+/// set, in the order of `sets`, each as load_data(spec with that set, classes) would give.
+std::vector<LoadedData> load_sets(const DataSpec& spec, const std::vector<std::string>& sets,
+                                  const std::vector<std::int32_t>& classes = {});
+
+/// The windows of `d` whose source label is one of `classes`, labelled by position in it.
+adapt::Dataset with_classes(const LoadedData& d, const std::vector<std::int32_t>& classes, const char* what);
+
 /// The DataSpec a model file describes (feature set, filter, window), for `source`.
 DataSpec spec_from_model(const model::ModelMeta& meta, const std::string& source);
 

@@ -1,14 +1,19 @@
-// `myoflow evaluate`: the fixed protocols of DESIGN section 9, run in one process on a dataset
-// folder, printing Markdown tables (and writing them with a CSV of every figure):
+// `myoflow eval <protocol>` (also `myoflow evaluate --protocol`): the fixed protocols of DESIGN
+// section 9, offline, with the stage libraries, on a dataset folder (or the bundled recording),
+// printing Markdown tables and writing them with a CSV of every figure:
 //
 //   3dc-within       per participant: train on `train` (all cycles; a seeded 10 % for early
 //                    stopping), test on `test`; reference filter mode; ConvNet on spectrograms,
-//                    TSD DNN and LDA on TSD; 11 gestures and the 7-gesture subset
+//                    TSD DNN on TSD, LDA on each of the paper's appendix feature sets; 11
+//                    gestures and the 7-gesture subset; the appendix table beside ours
 //   kanoga-crossday  per subject: day 1 (all trials) is the labelled source; for each later day
 //                    the unlabelled stream is T1 then T2 (each trial's 8 motions in a seeded
 //                    random order), the test stream T3 then T4; 150 ms / 50 ms windows at 200 Hz,
 //                    no filter, TSD DNN; every method, plus pseudo-label accuracy and retention
+//   longterm3dc-*    eval_longterm.cpp
 //
+// Participants (subjects) are independent jobs over --jobs worker threads (eval_jobs.hpp); the
+// tables are assembled in participant order afterwards, so they do not depend on --jobs.
 // Labels of an adaptation stream are read here only to report pseudo-label quality, after the
 // method has run (the methods receive adapt::Examples).
 
@@ -18,16 +23,17 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <numeric>
 #include <set>
-#include <sstream>
 
 #include <fmt/format.h>
 
 #include "commands.hpp"
 #include "data.hpp"
-#include "statistics.hpp"
+#include "eval_jobs.hpp"
+#include "eval_methods.hpp"
+#include "eval_report.hpp"
 #include "myoflow/adapt/methods.hpp"
+#include "myoflow/model/threads.hpp"
 #include "myoflow/relabel/quality.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -36,104 +42,140 @@ namespace myoflow::tool {
 
 namespace {
 
-double mean(const std::vector<double>& v) {
-  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+/// One row of the 3dc-within tables: a classifier on a feature set.
+struct Classifier {
+  std::string key, name, arch, set;
+};
+const std::vector<Classifier>& classifiers() {
+  static const std::vector<Classifier> all = {
+      {"convnet", "ConvNet (spectrogram)", "convnet", "spectrogram"},
+      {"tsd-dnn", "TSD DNN", "tsd-dnn", "tsd"},
+      {"lda-td", "LDA on TD", "lda", "td"},
+      {"lda-ninapro", "LDA on NinaPro", "lda", "ninapro"},
+      {"lda-sampen", "LDA on SampEn pipeline", "lda", "sampen"},
+      {"lda-lsf9", "LDA on LSF9", "lda", "lsf9"},
+      {"lda-tdpsd", "LDA on TDPSD", "lda", "tdpsd_paper"},
+      {"lda-tsd", "LDA on TSD", "lda", "tsd"}};
+  return all;
 }
 
-std::string pct(double v) { return v < 0 ? "–" : fmt::format("{:.1f}", 100 * v); }
+std::vector<Classifier> selected_classifiers(const std::vector<std::string>& archs) {
+  if (archs.empty()) return classifiers();
+  std::vector<Classifier> out;
+  for (std::string a : archs) {
+    if (a == "lda") a = "lda-tsd";  // the name before every appendix set was here
+    const auto it = std::find_if(classifiers().begin(), classifiers().end(), [&](const auto& c) { return c.key == a; });
+    if (it == classifiers().end()) {
+      std::vector<std::string> keys;
+      for (const auto& c : classifiers()) keys.push_back(c.key);
+      throw Error(Exit::usage, "--archs: {} is not one of {}", a, fmt::join(keys, ", "));
+    }
+    out.push_back(*it);
+  }
+  return out;
+}
 
-/// Collects rows, prints them as Markdown and keeps them for the files.
-struct Report {
-  std::string markdown, csv = "table,row,column,value\n";
-  void table(const std::string& title, const std::vector<std::string>& columns,
-             const std::vector<std::pair<std::string, std::vector<double>>>& rows) {
-    std::string t = fmt::format("\n### {}\n\n| | {} |\n|---|{}\n", title, fmt::join(columns, " | "),
-                                [&] {
-                                  std::string s;
-                                  for (std::size_t i = 0; i < columns.size(); ++i) s += "---|";
-                                  return s;
-                                }());
-    for (const auto& [name, values] : rows) {
-      std::vector<std::string> cells;
-      for (std::size_t i = 0; i < values.size(); ++i) {
-        cells.push_back(pct(values[i]));
-        csv += fmt::format("{},{},{},{}\n", title, name, columns[i], values[i]);
-      }
-      t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
-    }
-    fmt::print("{}", t);
-    std::fflush(stdout);
-    markdown += t;
-  }
-  /// A table of preformatted cells (no percent scaling).
-  void text_table(const std::string& title, const std::vector<std::string>& columns,
-                  const std::vector<std::pair<std::string, std::vector<std::string>>>& rows) {
-    std::string t = fmt::format("\n### {}\n\n| | {} |\n|---|", title, fmt::join(columns, " | "));
-    for (std::size_t i = 0; i < columns.size(); ++i) t += "---|";
-    t += "\n";
-    for (const auto& [name, cells] : rows) {
-      t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
-      for (std::size_t i = 0; i < cells.size(); ++i) csv += fmt::format("{},{},{},{}\n", title, name, columns[i], cells[i]);
-    }
-    fmt::print("{}", t);
-    std::fflush(stdout);
-    markdown += t;
-  }
-  void write(const std::string& dir, const std::string& name) const {
-    std::filesystem::create_directories(dir);
-    std::ofstream(dir + "/" + name + ".md") << markdown;
-    std::ofstream(dir + "/" + name + ".csv") << csv;
+/// --data for 3dc-within: a 3DC root (Participant<N>/), or a bundle (`bundled`, `bundled:[file]`,
+/// a .myob file), which is one participant's train and test blocks.
+struct ThreeDcData {
+  bool bundle = false;
+  std::string path;
+  std::string uri(int participant, const std::string& split, const std::string& cycles) const {
+    const std::string c = cycles.empty() ? "" : "&cycles=" + cycles;
+    return bundle ? fmt::format("bundled:{}?split={}{}", path, split, c)
+                  : fmt::format("3dc:{}?participant={}&split={}{}", path, participant, split, c);
   }
 };
-
-adapt::FitConfig fit_for(const EvaluateOptions& o, adapt::FitConfig f) {
-  f.seed = o.seed;
-  if (o.max_epochs > 0) f.max_epochs = o.max_epochs;
-  return f;
+ThreeDcData three_dc_data(const std::string& data) {
+  if (data == "bundled") return {true, ""};
+  if (data.rfind("bundled:", 0) == 0) return {true, data.substr(8)};
+  if (data.size() > 5 && data.substr(data.size() - 5) == ".myob") return {true, data};
+  return {false, data};
 }
 
-double accuracy(model::Network& net, const adapt::Dataset& test) { return adapt::evaluate(net, test).accuracy; }
+std::vector<std::int32_t> ids_found(const std::vector<std::int32_t>& labels, const std::set<std::int32_t>& keep) {
+  std::set<std::int32_t> s;
+  for (auto v : labels)
+    if (v >= 0 && (keep.empty() || keep.count(v) > 0)) s.insert(v);
+  return {s.begin(), s.end()};
+}
 
 int run_3dc_within(const EvaluateOptions& o) {
-  Report report;
-  const std::vector<std::string> archs = o.archs.empty() ? std::vector<std::string>{"lda", "tsd-dnn", "convnet"} : o.archs;
-  std::vector<std::string> columns;
-  for (auto p : o.participants) columns.push_back(fmt::format("P{}", p));
-  columns.push_back("mean");
-  for (const int subset : {11, 7}) {
-    std::vector<std::pair<std::string, std::vector<double>>> rows;
-    for (const auto& arch : archs) {
-      std::vector<double> accs;
-      for (auto p : o.participants) {
-        DataSpec spec;
-        spec.features = arch == "convnet" ? "spectrogram" : "tsd";
-        spec.filter = "reference";
-        const std::string gestures = subset == 7 ? "&gestures=0-4,7,8" : "";
-        spec.source = fmt::format("3dc:{}?participant={}&split=train{}", o.data, p, gestures);
-        const LoadedData train = load_data(spec);
-        const std::vector<std::int32_t> classes = [&] {
-          std::set<std::int32_t> s(train.labels.begin(), train.labels.end());
-          return std::vector<std::int32_t>(s.begin(), s.end());
-        }();
-        spec.source = fmt::format("3dc:{}?participant={}&split=test{}", o.data, p, gestures);
-        const LoadedData test = load_data(spec, classes);
-        const adapt::Dataset tr = labelled_only(train.data, "3dc train"), te = labelled_only(test.data, "3dc test");
-        double acc = 0;
-        if (arch == "lda") {
-          acc = lda_accuracy(tr, te, classes.size());
+  const ThreeDcData src = three_dc_data(o.data);
+  std::vector<int> participants = o.participants;
+  if (src.bundle && participants != std::vector<int>{1}) {
+    log::info("3dc-within: --data is a bundle, which holds one participant (3DC Participant1): running P1 only");
+    participants = {1};
+  }
+  if (o.quick && !o.lists_given) participants.resize(std::min<std::size_t>(participants.size(), 1));
+  const std::vector<Classifier> cls = selected_classifiers(o.archs);
+  std::vector<std::string> sets;
+  for (const auto& c : cls)
+    if (std::find(sets.begin(), sets.end(), c.set) == sets.end()) sets.push_back(c.set);
+  // Quick: two training cycles, one test cycle (all 11 gestures, so both tables keep their shape).
+  const std::string train_cycles = o.quick ? "0,1" : "", test_cycles = o.quick ? "0" : "";
+  const std::vector<std::pair<int, std::set<std::int32_t>>> subsets = {{11, {}}, {7, {0, 1, 2, 3, 4, 7, 8}}};
+  // acc[participant][subset][classifier]
+  std::vector<std::vector<std::vector<double>>> acc(participants.size(),
+                                                    std::vector<std::vector<double>>(subsets.size(), std::vector<double>(cls.size())));
+  Progress progress("3dc-within", participants.size() * (1 + subsets.size() * cls.size()));
+  run_jobs(participants.size(), o.jobs, [&](std::size_t pi) {
+    const int p = participants[pi];
+    DataSpec spec;
+    spec.filter = "reference";
+    spec.source = src.uri(p, "train", train_cycles);
+    const std::vector<LoadedData> train = load_sets(spec, sets);
+    spec.source = src.uri(p, "test", test_cycles);
+    const std::vector<LoadedData> test = load_sets(spec, sets);
+    progress.step(fmt::format("P{} features", p));
+    for (std::size_t si = 0; si < subsets.size(); ++si) {
+      const std::vector<std::int32_t> classes = ids_found(train.at(0).labels, subsets[si].second);
+      for (std::size_t ci = 0; ci < cls.size(); ++ci) {
+        const auto& c = cls[ci];
+        const std::size_t s = static_cast<std::size_t>(std::find(sets.begin(), sets.end(), c.set) - sets.begin());
+        const adapt::Dataset tr = with_classes(train[s], classes, "3dc train"), te = with_classes(test[s], classes, "3dc test");
+        double a = 0;
+        if (c.arch == "lda") {
+          a = lda_accuracy(tr, te, classes.size());
         } else {
-          auto net = make_network(arch, train.shape, classes.size(), o.seed);
-          const adapt::FitResult r = adapt::train_supervised(*net, tr, fit_for(o, adapt::FitConfig{}));
-          acc = accuracy(*net, te);
-          log::info("3dc-within {} gestures, {}, participant {}: {:.2f} % ({} epochs, {:.0f} s)", subset, arch, p,
-                    100 * acc, r.epochs, r.seconds);
+          auto net = make_network(c.arch, train[s].shape, classes.size(), o.seed);
+          adapt::FitConfig f;
+          f.seed = o.seed;
+          if (o.max_epochs > 0) f.max_epochs = o.max_epochs;
+          const adapt::FitResult r = adapt::train_supervised(*net, tr, f);
+          a = adapt::evaluate(*net, te).accuracy;
+          log::debug("3dc-within {} gestures, {}, participant {}: {:.2f} % ({} epochs, {:.0f} s)", subsets[si].first,
+                     c.key, p, 100 * a, r.epochs, r.seconds);
         }
-        accs.push_back(acc);
+        acc[pi][si][ci] = a;
+        progress.step(fmt::format("P{} {} gestures {}: {:.1f} %", p, subsets[si].first, c.key, 100 * a));
       }
-      accs.push_back(mean(accs));
-      rows.emplace_back(arch == "lda" ? "LDA on TSD" : arch == "tsd-dnn" ? "TSD DNN" : "ConvNet (spectrogram)", accs);
     }
-    report.table(fmt::format("3dc-within, {} gestures: test accuracy (%)", subset), columns, rows);
+  });
+  progress.finish();
+
+  Report report;
+  const PaperTable paper = read_paper_table(o.paper_dir, "3dc-within");
+  std::vector<std::string> columns;
+  for (auto p : participants) columns.push_back(fmt::format("P{}", p));
+  columns.push_back("mean");
+  const std::size_t baseline =
+      static_cast<std::size_t>(std::find_if(cls.begin(), cls.end(), [](const auto& c) { return c.key == "convnet"; }) - cls.begin()) %
+      cls.size();
+  for (std::size_t si = 0; si < subsets.size(); ++si) {
+    std::vector<std::pair<std::string, std::vector<double>>> rows;
+    std::vector<MethodScores> compared;
+    for (std::size_t ci = 0; ci < cls.size(); ++ci) {
+      std::vector<double> v;
+      for (std::size_t pi = 0; pi < participants.size(); ++pi) v.push_back(acc[pi][si][ci]);
+      compared.push_back({cls[ci].name, cls[ci].key, v});
+      v.push_back(mean_of(v));
+      rows.emplace_back(cls[ci].name, v);
+    }
+    const int g = subsets[si].first;
+    report.table(fmt::format("3dc-within, {} gestures: test accuracy per participant (%)", g), columns, rows);
+    report.comparison(fmt::format("3dc-within, {} gestures: over participants (%), against {}", g, cls[baseline].name),
+                      compared, baseline, paper, std::to_string(g));
   }
   report.write(o.out_dir, "3dc-within");
   return 0;
@@ -151,163 +193,133 @@ std::map<int, char> placements(const std::string& root) {
   return out;
 }
 
-int run_kanoga_crossday(const EvaluateOptions& o) {
-  const std::vector<std::string> all = {"none",    "recalibration",  "adabn", "adabn-last-batch",  "dann",
-                                        "dann-reference", "vada", "dirt-t", "mv", "scadann", "scadann-reference",
-                                        "scadann-short", "scadann-short-no-look-back"};
-  const std::vector<std::string> methods = o.methods.empty() ? all : o.methods;
-  const auto place = placements(o.data);
-  const auto uri = [&](int subject, int day, const std::string& rest) {
+/// One kanoga subject's figures: method -> one accuracy per day; pseudo-label (retention,
+/// accuracy) per day for the methods that make pseudo-labels.
+struct SubjectResult {
+  std::map<std::string, std::vector<double>> acc;
+  std::map<std::string, std::vector<std::pair<double, double>>> quality;
+};
+
+SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::string>& methods, const std::vector<int>& days,
+                             int subject, Progress& progress) {
+  const auto uri = [&](int day, const std::string& rest) {
     return fmt::format("kanoga:{}?subject={}&day={}{}", o.data, subject, day, rest);
   };
   DataSpec spec;
   spec.features = "tsd";
   spec.filter = "none";  // the files are already filtered
-  std::map<std::string, std::vector<double>> acc_same, acc_other, acc_all;  // method -> per (subject, day)
-  std::map<std::string, std::vector<double>> kept_frac, kept_acc;
-  std::vector<std::pair<std::string, std::vector<double>>> per_day_rows;
-  std::vector<std::string> day_columns;
-  for (auto d : o.days) day_columns.push_back(fmt::format("d{}", d));
-  day_columns.push_back("mean");
-  std::map<std::string, std::vector<std::vector<double>>> per_day;  // method -> day -> subjects
-  for (const auto& m : methods) per_day[m].assign(o.days.size(), {});
   // A small data set: every method trains with batches of 64 (the reference's 512 would be one
   // batch per epoch here), early stopping as everywhere.
   const std::size_t batch = 64;
-  for (auto subject : o.subjects) {
-    spec.source = uri(subject, 1, "");
-    const LoadedData day1 = load_data(spec);
-    const std::vector<std::int32_t> classes = [&] {
-      std::set<std::int32_t> s(day1.labels.begin(), day1.labels.end());
-      return std::vector<std::int32_t>(s.begin(), s.end());
-    }();
-    const adapt::Dataset source = labelled_only(day1.data, "kanoga day 1");
-    auto base = make_network("tsd-dnn", day1.shape, classes.size(), o.seed);
-    const adapt::FitResult rb = adapt::train_supervised(*base, source, fit_for(o, adapt::fit_config(batch)));
-    model::Network::Snapshot base_state;
-    base->snapshot(base_state);
-    const auto base_opt = std::make_shared<model::AdamState>(rb.optimizer);
-    const auto fresh = [&] {
-      auto n = make_network("tsd-dnn", day1.shape, classes.size(), o.seed);
-      n->restore(base_state);
-      return n;
-    };
-    std::map<std::string, std::vector<adapt::Dataset>> replay;  // scadann: earlier days' pseudo-labels
-    for (std::size_t di = 0; di < o.days.size(); ++di) {
-      const int day = o.days[di];
-      const std::string order = fmt::format("&order=shuffled&seed={}", o.seed * 1000 + static_cast<std::uint64_t>(day));
-      spec.source = uri(subject, day, "&trials=1,2" + order);
-      const LoadedData stream = load_data(spec, classes);
-      spec.source = uri(subject, day, "&trials=3,4" + order);
-      const adapt::Dataset test = labelled_only(load_data(spec, classes).data, "kanoga test stream");
-      const adapt::Examples& target = stream.data;  // the methods see windows only
-      for (const auto& m : methods) {
-        auto net = fresh();
-        std::vector<std::int32_t> pseudo;
-        adapt::FitConfig f = fit_for(o, adapt::fit_config(batch));
-        f.resume = base_opt;
-        if (m == "none") {
-        } else if (m == "recalibration") {
-          adapt::train_supervised(*net, labelled_only(stream.data, "kanoga stream"), f);
-        } else if (m == "adabn" || m == "adabn-last-batch") {
-          adapt::AdaBnConfig c;
-          c.mode = m == "adabn" ? adapt::AdaBnMode::full_target : adapt::AdaBnMode::last_batch;
-          c.batch = batch;
-          c.seed = o.seed;
-          adapt::adabn(*net, target, c);
-        } else if (m == "dann" || m == "dann-reference") {
-          adapt::DannConfig c;
-          c.fit = f;
-          c.reference_steps = m == "dann-reference";
-          adapt::dann(*net, source, target, c);
-        } else if (m == "vada" || m == "dirt-t") {
-          adapt::VadaConfig c;
-          c.fit = f;
-          const auto rv = adapt::vada(*net, source, target, c);
-          if (m == "dirt-t") {
-            adapt::DirtTConfig d;
-            d.fit = fit_for(o, adapt::fit_config(batch));
-            if (rv.best_epoch >= 0) d.fit.resume = std::make_shared<model::AdamState>(rv.optimizer);
-            adapt::dirt_t(*net, target, d);
-          }
-        } else if (m == "mv") {
-          adapt::MvConfig c;
-          c.fit = f;
-          c.fit.validation_fraction = 0.2;
-          adapt::mv(*net, source, target, c, &pseudo);
-        } else if (m == "scadann" || m == "scadann-reference" || m.rfind("scadann-short", 0) == 0) {
-          adapt::ScadannConfig c;
-          c.dann.fit = f;
-          c.reference_steps = c.dann.reference_steps = m == "scadann-reference";
-          c.fit = fit_for(o, adapt::fit_config(batch, 0.2));
-          // Lengths for 1.5 s gestures: 0.5 s buffer, 1 s longest kept instability, 0.25 s look-back
-          // (or none: these streams switch motion abruptly, with no reaction delay to look back over).
-          if (m.rfind("scadann-short", 0) == 0)
-            c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, m == "scadann-short");
-          const auto r = adapt::scadann(*net, source, target, replay[m], c);
-          pseudo = r.pseudo_labels;
-          replay[m].push_back(r.pseudo_labelled);
-        } else {
-          throw Error(Exit::usage, "--methods: {} is not one of {}", m, fmt::join(all, ", "));
-        }
-        const double acc = accuracy(*net, test);
-        acc_all[m].push_back(acc);
-        (place.count(day) && place.at(day) == place.at(1) ? acc_same : acc_other)[m].push_back(acc);
-        per_day[m][di].push_back(acc);
-        if (!pseudo.empty()) {
-          const auto q = relabel::pseudo_label_quality(pseudo.data(), stream.data.y.data(), pseudo.size());
-          kept_frac[m].push_back(q.retention());
-          kept_acc[m].push_back(q.accuracy());
-        }
-        log::info("kanoga-crossday subject {} day {} {}: {:.2f} %", subject, day, m, 100 * acc);
+  spec.source = uri(1, "");
+  const LoadedData day1 = load_data(spec);
+  const std::vector<std::int32_t> classes = ids_found(day1.labels, {});
+  const adapt::Dataset source = labelled_only(day1.data, "kanoga day 1");
+  auto base = make_network("tsd-dnn", day1.shape, classes.size(), o.seed);
+  adapt::FitConfig bf = adapt::fit_config(batch);
+  bf.seed = o.seed;
+  if (o.max_epochs > 0) bf.max_epochs = o.max_epochs;
+  const adapt::FitResult rb = adapt::train_supervised(*base, source, bf);
+  model::Network::Snapshot base_state;
+  base->snapshot(base_state);
+  const auto base_opt = std::make_shared<model::AdamState>(rb.optimizer);
+  progress.step(fmt::format("subject {} day 1 trained", subject));
+  SubjectResult out;
+  std::map<std::string, std::vector<adapt::Dataset>> replay;  // scadann: earlier days' pseudo-labels
+  for (const int day : days) {
+    const std::string order = fmt::format("&order=shuffled&seed={}", o.seed * 1000 + static_cast<std::uint64_t>(day));
+    spec.source = uri(day, "&trials=1,2" + order);
+    const LoadedData stream = load_data(spec, classes);
+    spec.source = uri(day, "&trials=3,4" + order);
+    const adapt::Dataset test = labelled_only(load_data(spec, classes).data, "kanoga test stream");
+    const adapt::Dataset stream_labelled = labelled_only(stream.data, "kanoga stream");
+    for (const auto& m : methods) {
+      auto net = make_network("tsd-dnn", day1.shape, classes.size(), o.seed);
+      net->restore(base_state);
+      MethodInputs in;
+      in.source = &source;
+      in.target = &stream.data;  // the methods see windows only
+      in.target_labelled = &stream_labelled;
+      in.replay = &replay[m];
+      in.optimizer = base_opt;
+      in.batch = batch;
+      in.seed = o.seed;
+      in.max_epochs = o.max_epochs;
+      const std::vector<std::int32_t> pseudo = run_method(m, *net, in);
+      const double a = adapt::evaluate(*net, test).accuracy;
+      out.acc[m].push_back(a);
+      if (!pseudo.empty()) {
+        const auto q = relabel::pseudo_label_quality(pseudo.data(), stream.data.y.data(), pseudo.size());
+        out.quality[m].emplace_back(q.retention(), q.accuracy());
       }
+      log::debug("kanoga-crossday subject {} day {} {}: {:.2f} %", subject, day, m, 100 * a);
+      progress.step(fmt::format("subject {} day {} {}: {:.1f} %", subject, day, m, 100 * a));
     }
   }
+  return out;
+}
+
+int run_kanoga_crossday(const EvaluateOptions& o) {
+  const std::vector<std::string> methods = o.methods.empty() ? method_names() : o.methods;
+  for (const auto& m : methods)
+    if (std::find(method_names().begin(), method_names().end(), m) == method_names().end())
+      throw Error(Exit::usage, "--methods: {} is not one of {}", m, fmt::join(method_names(), ", "));
+  std::vector<int> subjects = o.subjects, days = o.days;
+  if (o.quick && !o.lists_given) {  // one subject, two days
+    subjects.resize(std::min<std::size_t>(subjects.size(), 1));
+    days.resize(std::min<std::size_t>(days.size(), 2));
+  }
+  const auto place = placements(o.data);
+  std::vector<SubjectResult> results(subjects.size());
+  Progress progress("kanoga-crossday", subjects.size() * (1 + days.size() * methods.size()));
+  run_jobs(subjects.size(), o.jobs,
+           [&](std::size_t i) { results[i] = kanoga_subject(o, methods, days, subjects[i], progress); });
+  progress.finish();
+
+  // Blocks are (subject, day), subject-major, the same order for every method.
+  std::map<std::string, std::vector<double>> acc_same, acc_other, acc_all, kept_frac, kept_acc;
+  std::map<std::string, std::vector<std::vector<double>>> per_day;  // method -> day -> subjects
+  for (const auto& m : methods) per_day[m].assign(days.size(), {});
+  for (const auto& r : results)
+    for (const auto& m : methods) {
+      for (std::size_t di = 0; di < days.size(); ++di) {
+        const double a = r.acc.at(m).at(di);
+        acc_all[m].push_back(a);
+        const bool same = place.count(days[di]) > 0 && place.count(1) > 0 && place.at(days[di]) == place.at(1);
+        (same ? acc_same : acc_other)[m].push_back(a);
+        per_day[m][di].push_back(a);
+      }
+      if (r.quality.count(m) > 0)
+        for (const auto& [kept, right] : r.quality.at(m)) {
+          kept_frac[m].push_back(kept);
+          kept_acc[m].push_back(right);
+        }
+    }
   Report report;
-  std::vector<std::pair<std::string, std::vector<double>>> rows, quality;
+  std::vector<std::pair<std::string, std::vector<double>>> rows, quality, per_day_rows;
+  std::vector<std::string> day_columns;
+  for (auto d : days) day_columns.push_back(fmt::format("d{}", d));
+  day_columns.push_back("mean");
   for (const auto& m : methods) {
-    rows.emplace_back(m, std::vector<double>{mean(acc_all[m]), acc_same[m].empty() ? -1 : mean(acc_same[m]),
-                                             acc_other[m].empty() ? -1 : mean(acc_other[m])});
-    std::vector<double> days;
-    for (const auto& v : per_day[m]) days.push_back(mean(v));
-    days.push_back(mean(days));
-    per_day_rows.emplace_back(m, days);
-    if (!kept_frac[m].empty()) quality.emplace_back(m, std::vector<double>{mean(kept_frac[m]), mean(kept_acc[m])});
+    rows.emplace_back(m, std::vector<double>{mean_of(acc_all[m]), acc_same[m].empty() ? -1 : mean_of(acc_same[m]),
+                                             acc_other[m].empty() ? -1 : mean_of(acc_other[m])});
+    std::vector<double> d;
+    for (const auto& v : per_day[m]) d.push_back(mean_of(v));
+    d.push_back(mean_of(d));
+    per_day_rows.emplace_back(m, d);
+    if (!kept_frac[m].empty()) quality.emplace_back(m, std::vector<double>{mean_of(kept_frac[m]), mean_of(kept_acc[m])});
   }
   report.table("kanoga-crossday: mean test accuracy over subjects and days (%)",
                {"all days", "placement as day 1", "other placement"}, rows);
   report.table("kanoga-crossday: accuracy per day, mean over subjects (%)", day_columns, per_day_rows);
   if (!quality.empty())
     report.table("kanoga-crossday: pseudo-labels on the adaptation stream (%)", {"windows kept", "kept correct"}, quality);
-  // The paper's statistics over the (subject, day) blocks, each method against no calibration.
-  if (acc_all.count("none") > 0 && methods.size() > 1) {
-    std::vector<std::vector<double>> scores;
-    for (const auto& m : methods) scores.push_back(acc_all[m]);
-    const std::vector<double> rank = friedman_mean_ranks(scores);
-    std::vector<double> p;
-    std::vector<std::string> compared;
-    for (const auto& m : methods)
-      if (m != "none") {
-        p.push_back(wilcoxon_p(acc_all[m], acc_all["none"]));
-        compared.push_back(m);
-      }
-    const std::vector<double> ph = holm(p);
-    std::vector<std::pair<std::string, std::vector<std::string>>> stats;
-    for (std::size_t i = 0; i < methods.size(); ++i) {
-      const auto& m = methods[i];
-      const auto at = std::find(compared.begin(), compared.end(), m);
-      const bool base = at == compared.end();
-      const std::size_t j = static_cast<std::size_t>(at - compared.begin());
-      stats.emplace_back(m, std::vector<std::string>{
-                                fmt::format("{:.2f}", rank[i]),
-                                base ? "–" : fmt::format("{:+.1f}", 100 * (mean(acc_all[m]) - mean(acc_all["none"]))),
-                                base ? "–" : fmt::format("{:.2g}", ph[j]),
-                                base ? "–" : fmt::format("{:.2f}", cohens_dz(acc_all[m], acc_all["none"]))});
-    }
-    report.text_table(fmt::format("kanoga-crossday: Friedman mean rank over {} (subject, day) blocks; against no "
-                                  "calibration: difference (points), Wilcoxon p (Holm), Cohen's dz",
-                                  acc_all["none"].size()),
-                      {"mean rank", "Δ vs none", "p (Holm)", "dz"}, stats);
+  const auto none = std::find(methods.begin(), methods.end(), "none");
+  if (none != methods.end() && methods.size() > 1) {
+    std::vector<MethodScores> compared;
+    for (const auto& m : methods) compared.push_back({m, m, acc_all[m]});
+    report.comparison("kanoga-crossday: over (subject, day) blocks (%), against no calibration", compared,
+                      static_cast<std::size_t>(none - methods.begin()), PaperTable{}, "");
   }
   for (const auto& m : methods)
     for (std::size_t i = 0; i < acc_all[m].size(); ++i)
@@ -318,11 +330,23 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
 
 }  // namespace
 
-int run_evaluate(const EvaluateOptions& o) {
-  if (o.data.empty()) throw Error(Exit::usage, "--data is required: the dataset's root folder");
+const std::vector<std::string>& protocol_names() {
+  static const std::vector<std::string> names = {"3dc-within", "kanoga-crossday"};
+  return names;
+}
+
+int run_evaluate(const EvaluateOptions& given) {
+  EvaluateOptions o = given;
+  if (o.data.empty()) throw Error(Exit::usage, "--data is required: the dataset's root folder (or `bundled` for 3dc-within)");
+  if (o.jobs < 1) throw Error(Exit::usage, "--jobs {}: at least 1", o.jobs);
+  if (o.quick && o.max_epochs == 0) o.max_epochs = 3;
+  if (o.paper_dir.empty()) o.paper_dir = MYOFLOW_PAPER_DIR;
+  // Two jobs already fill the two cores: each network's products stay on its job's thread. The
+  // thread count changes speed only (threads.hpp: bit-identical results).
+  model::set_threads(o.jobs >= 2 ? 1 : 2);
   if (o.protocol == "3dc-within") return run_3dc_within(o);
   if (o.protocol == "kanoga-crossday") return run_kanoga_crossday(o);
-  throw Error(Exit::usage, "--protocol {} is not one of 3dc-within, kanoga-crossday", o.protocol);
+  throw Error(Exit::usage, "protocol {} is not one of {}", o.protocol, fmt::join(protocol_names(), ", "));
 }
 
 }  // namespace myoflow::tool

@@ -206,17 +206,31 @@ int main(int argc, char** argv) {
   add_training(adapt_cmd, ad.common);
 
   tool::EvaluateOptions ev;
-  auto* evaluate_cmd = app.add_subcommand("evaluate", "run a fixed evaluation protocol on a dataset; Markdown and CSV tables");
+  const auto add_eval = [&ev](CLI::App* c) {
+    c->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset); 3dc-within also "
+                                     "takes `bundled` (or a .myob bundle)")->required();
+    c->add_option("--participants", ev.participants, "3dc-within: participants")->delimiter(',')->capture_default_str();
+    c->add_option("--archs", ev.archs, "3dc-within: convnet, tsd-dnn, lda-td, lda-ninapro, lda-sampen, lda-lsf9, "
+                                       "lda-tdpsd, lda-tsd (default all)")->delimiter(',');
+    c->add_option("--subjects", ev.subjects, "kanoga-crossday: subjects")->delimiter(',')->capture_default_str();
+    c->add_option("--days", ev.days, "kanoga-crossday: days to adapt to")->delimiter(',')->capture_default_str();
+    c->add_option("--methods", ev.methods, "calibration methods (default all)")->delimiter(',');
+    c->add_option("--seed", ev.seed, "seed of splits, orders and training")->capture_default_str();
+    c->add_option("--max-epochs", ev.max_epochs, "epoch limit per training (default 500; --quick: 3)");
+    c->add_flag("--quick", ev.quick, "short mode: one participant/subject, few cycles/days, 3 epochs (seconds)");
+    c->add_option("--jobs", ev.jobs, "participants (subjects) run in parallel on this many threads; same results")
+        ->capture_default_str();
+    c->add_option("--paper-dir", ev.paper_dir, "folder of the paper's tables (default: the repository's tools/myoflow/paper)");
+    c->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
+  };
+  auto* eval_cmd = app.add_subcommand(
+      "eval", "run a protocol of the paper offline (3dc-within, kanoga-crossday): per participant and session "
+              "accuracy, Friedman ranks, Holm p, Cohen's dz, the paper's figures beside ours; Markdown and CSV");
+  eval_cmd->add_option("protocol", ev.protocol, "3dc-within or kanoga-crossday")->required();
+  add_eval(eval_cmd);
+  auto* evaluate_cmd = app.add_subcommand("evaluate", "the same as `eval <protocol>`, with --protocol");
   evaluate_cmd->add_option("--protocol", ev.protocol, "3dc-within or kanoga-crossday")->capture_default_str();
-  evaluate_cmd->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset)")->required();
-  evaluate_cmd->add_option("--participants", ev.participants, "3dc-within: participants")->delimiter(',')->capture_default_str();
-  evaluate_cmd->add_option("--archs", ev.archs, "3dc-within: lda, tsd-dnn, convnet")->delimiter(',');
-  evaluate_cmd->add_option("--subjects", ev.subjects, "kanoga-crossday: subjects")->delimiter(',')->capture_default_str();
-  evaluate_cmd->add_option("--days", ev.days, "kanoga-crossday: days to adapt to")->delimiter(',')->capture_default_str();
-  evaluate_cmd->add_option("--methods", ev.methods, "kanoga-crossday: methods (default all)")->delimiter(',');
-  evaluate_cmd->add_option("--seed", ev.seed, "seed of splits, orders and training")->capture_default_str();
-  evaluate_cmd->add_option("--max-epochs", ev.max_epochs, "epoch limit per training (default 500)");
-  evaluate_cmd->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
+  add_eval(evaluate_cmd);
 
   auto* graph = app.add_subcommand("graph", "graph files: check them, draw them");
   graph->require_subcommand(1);
@@ -279,7 +293,11 @@ int main(int argc, char** argv) {
     if (predict->parsed()) return tool::run_predict(pr);
     if (train_cmd->parsed()) return tool::run_train(tr);
     if (adapt_cmd->parsed()) return tool::run_adapt(ad);
-    if (evaluate_cmd->parsed()) return tool::run_evaluate(ev);
+    if (eval_cmd->parsed() || evaluate_cmd->parsed()) {
+      const CLI::App* c = eval_cmd->parsed() ? eval_cmd : evaluate_cmd;
+      ev.lists_given = c->count("--participants") + c->count("--subjects") + c->count("--days") > 0;
+      return tool::run_evaluate(ev);
+    }
     if (relabel_cmd->parsed()) return tool::run_relabel(rl);
     if (model_publish->parsed()) return tool::run_model_publish(mp);
     if (graph_check->parsed() || graph_dot->parsed() || launch->parsed()) {

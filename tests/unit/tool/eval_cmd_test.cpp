@@ -1,0 +1,133 @@
+// `myoflow eval` end to end, as CI runs it: the --quick mode on the bundled recording (real EMG
+// of 3DC Participant1) writes Markdown and CSV with the paper's column, and --jobs 2 gives the
+// same tables as --jobs 1 for the same seed. Runs the built tool (build/bin/myoflow).
+
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "myoflow/ingest/source.hpp"
+#include "myoflow/runtime/process.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const char* what)
+      : path(fs::temp_directory_path() / fmt::format("myoflow-{}-{}", what, ::getpid())) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Runs `myoflow <args>` with stdout and stderr to files in `dir`; returns the exit code.
+int run_tool(const std::string& args, const fs::path& dir) {
+  const std::string cmd = fmt::format("'{}/myoflow' {} >'{}/stdout' 2>'{}/stderr'", myoflow::runtime::executable_dir(),
+                                      args, dir.string(), dir.string());
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) MESSAGE(slurp(dir / "stderr"));
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// The CSV without its floating-point formatting differences: the file as it is (two runs of
+/// the same computation must agree to the byte).
+std::string csv_of(const fs::path& out, const char* protocol) { return slurp(out / (std::string(protocol) + ".csv")); }
+
+/// A 3DC tree with two participants, both the bundled Participant1's train cycles 0-1 and test
+/// cycle 0 (what --quick reads), so two jobs run at once on real EMG.
+void write_two_participant_tree(const fs::path& root) {
+  for (const char* split : {"train", "test"}) {
+    const fs::path dir = root / "Participant1" / split / "EMG";
+    fs::create_directories(dir);
+    auto src = myoflow::ingest::open_source(fmt::format("bundled:?split={}&cycles={}", split,
+                                                        std::string(split) == "train" ? "0,1" : "0"));
+    while (auto rec = src->next()) {
+      const unsigned cycle = rec->recording_id % 1000 / 100, gesture = rec->recording_id % 100;
+      std::ofstream f(dir / fmt::format("3dc_EMG_gesture_{}_{}.txt", cycle, gesture));
+      for (std::size_t s = 0; s < rec->n_samples(); ++s)
+        for (std::uint32_t c = 0; c < rec->n_channels; ++c)
+          f << fmt::format("{:.0f}{}", rec->at(s, c), c + 1 < rec->n_channels ? "," : "\n");
+    }
+  }
+  fs::create_directory_symlink(root / "Participant1", root / "Participant2");
+}
+
+}  // namespace
+
+TEST_CASE("myoflow eval 3dc-within --quick on the bundled recording writes both tables with the paper's column") {
+  TempDir t("eval-quick");
+  REQUIRE(run_tool(fmt::format("eval 3dc-within --data bundled --quick --seed 3 --out '{}'", (t.path / "out").string()),
+                  t.path) == 0);
+  const std::string md = slurp(t.path / "out" / "3dc-within.md"), csv = csv_of(t.path / "out", "3dc-within");
+  REQUIRE(!md.empty());
+  REQUIRE(!csv.empty());
+  CHECK(csv.rfind("table,row,column,value\n", 0) == 0);
+  for (const char* g : {"11 gestures", "7 gestures"}) {
+    CHECK(md.find(fmt::format("3dc-within, {}: test accuracy per participant", g)) != std::string::npos);
+    CHECK(md.find(fmt::format("3dc-within, {}: over participants", g)) != std::string::npos);
+  }
+  // Every classifier of the appendix table, our statistics, and the paper's figures beside them.
+  for (const char* row : {"ConvNet (spectrogram)", "TSD DNN", "LDA on TD", "LDA on NinaPro", "LDA on SampEn pipeline",
+                          "LDA on LSF9", "LDA on TDPSD", "LDA on TSD"})
+    CHECK(md.find(fmt::format("| {} |", row)) != std::string::npos);
+  for (const char* col : {"| mean | STD | Friedman rank |", "Cohen's dz", "paper mean", "paper H0 (p)"})
+    CHECK(md.find(col) != std::string::npos);
+  CHECK(md.find("| LDA on TSD | ") != std::string::npos);
+  CHECK(md.find("| 91.03 | 8.73 | 1.61 | 0 (<0.00001) |") != std::string::npos);  // the paper's 11-gesture TSD
+  CHECK(csv.find(",P1,") != std::string::npos);
+  CHECK(csv.find(",paper mean,93.13\n") != std::string::npos);  // the paper's 7-gesture ConvNet
+  // The progress bar went to stderr, not into the tables.
+  CHECK(slurp(t.path / "stderr").find("3dc-within [") != std::string::npos);
+  CHECK(slurp(t.path / "stdout").find("3dc-within [") == std::string::npos);
+}
+
+TEST_CASE("myoflow eval 3dc-within gives the same tables with two jobs as with one") {
+  TempDir t("eval-jobs");
+  write_two_participant_tree(t.path / "3dc");
+  const auto run = [&](int jobs) {
+    const fs::path out = t.path / fmt::format("out{}", jobs);
+    REQUIRE(run_tool(fmt::format("eval 3dc-within --data '{}' --participants 1,2 --archs convnet,tsd-dnn,lda-tsd --quick "
+                                "--seed 5 --jobs {} --out '{}'",
+                                (t.path / "3dc").string(), jobs, out.string()),
+                    t.path) == 0);
+    return csv_of(out, "3dc-within");
+  };
+  const std::string one = run(1), two = run(2);
+  CHECK(one.find(",P2,") != std::string::npos);
+  CHECK(one == two);
+}
+
+TEST_CASE("myoflow evaluate --protocol is the same command as myoflow eval, and a wrong protocol is refused") {
+  TempDir t("eval-alias");
+  CHECK(run_tool(fmt::format("evaluate --protocol 3dc-within --data bundled --quick --archs lda-tsd --out '{}'",
+                            (t.path / "a").string()),
+                t.path) == 0);
+  CHECK(run_tool(fmt::format("eval 3dc-within --data bundled --quick --archs lda-tsd --out '{}'", (t.path / "b").string()),
+                t.path) == 0);
+  CHECK(csv_of(t.path / "a", "3dc-within") == csv_of(t.path / "b", "3dc-within"));
+  CHECK(run_tool("eval no-such-protocol --data bundled", t.path) == 64);
+  CHECK(slurp(t.path / "stderr").find("3dc-within, kanoga-crossday") != std::string::npos);
+  CHECK(run_tool("eval 3dc-within --data bundled --archs nothing", t.path) == 64);
+}

@@ -1,0 +1,76 @@
+#include "eval_methods.hpp"
+
+#include <fmt/format.h>
+
+#include "myoflow/adapt/methods.hpp"
+#include "myoflow/relabel/stability.hpp"
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::tool {
+
+const std::vector<std::string>& method_names() {
+  static const std::vector<std::string> names = {
+      "none", "recalibration", "adabn", "adabn-last-batch", "dann", "dann-reference", "vada", "dirt-t", "mv",
+      "scadann", "scadann-reference", "scadann-short", "scadann-short-no-look-back"};
+  return names;
+}
+
+std::vector<std::int32_t> run_method(const std::string& m, model::Network& net, const MethodInputs& in) {
+  const auto fit = [&](adapt::FitConfig f) {
+    f.seed = in.seed;
+    if (in.max_epochs > 0) f.max_epochs = in.max_epochs;
+    return f;
+  };
+  adapt::FitConfig f = fit(adapt::fit_config(in.batch));
+  f.resume = in.optimizer;
+  std::vector<std::int32_t> pseudo;
+  if (m == "none") {
+  } else if (m == "recalibration") {
+    if (in.target_labelled == nullptr) throw Error(Exit::software, "recalibration needs the target's labels");
+    adapt::train_supervised(net, *in.target_labelled, f);
+  } else if (m == "adabn" || m == "adabn-last-batch") {
+    adapt::AdaBnConfig c;
+    c.mode = m == "adabn" ? adapt::AdaBnMode::full_target : adapt::AdaBnMode::last_batch;
+    c.batch = in.batch;
+    c.seed = in.seed;
+    adapt::adabn(net, *in.target, c);
+  } else if (m == "dann" || m == "dann-reference") {
+    adapt::DannConfig c;
+    c.fit = f;
+    c.reference_steps = m == "dann-reference";
+    adapt::dann(net, *in.source, *in.target, c);
+  } else if (m == "vada" || m == "dirt-t") {
+    adapt::VadaConfig c;
+    c.fit = f;
+    const auto rv = adapt::vada(net, *in.source, *in.target, c);
+    if (m == "dirt-t") {
+      adapt::DirtTConfig d;
+      d.fit = fit(adapt::fit_config(in.batch));
+      if (rv.best_epoch >= 0) d.fit.resume = std::make_shared<model::AdamState>(rv.optimizer);
+      adapt::dirt_t(net, *in.target, d);
+    }
+  } else if (m == "mv") {
+    adapt::MvConfig c;
+    c.fit = f;
+    c.fit.validation_fraction = 0.2;
+    adapt::mv(net, *in.source, *in.target, c, &pseudo);
+  } else if (m == "scadann" || m == "scadann-reference" || m.rfind("scadann-short", 0) == 0) {
+    adapt::ScadannConfig c;
+    c.dann.fit = f;
+    c.reference_steps = c.dann.reference_steps = m == "scadann-reference";
+    c.fit = fit(adapt::fit_config(in.batch, 0.2));
+    // Lengths for 1.5 s gestures: 0.5 s buffer, 1 s longest kept instability, 0.25 s look-back
+    // (or none: streams that switch motion abruptly have no reaction delay to look back over).
+    if (m.rfind("scadann-short", 0) == 0)
+      c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, m == "scadann-short");
+    const std::vector<adapt::Dataset> no_replay;
+    const auto r = adapt::scadann(net, *in.source, *in.target, in.replay != nullptr ? *in.replay : no_replay, c);
+    pseudo = r.pseudo_labels;
+    if (in.replay != nullptr) in.replay->push_back(r.pseudo_labelled);
+  } else {
+    throw Error(Exit::usage, "--methods: {} is not one of {}", m, fmt::join(method_names(), ", "));
+  }
+  return pseudo;
+}
+
+}  // namespace myoflow::tool

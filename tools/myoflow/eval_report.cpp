@@ -1,0 +1,155 @@
+#include "eval_report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "statistics.hpp"
+#include "myoflow/runtime/error.hpp"
+
+namespace myoflow::tool {
+
+namespace {
+std::string pct(double v) { return v < 0 ? "–" : fmt::format("{:.1f}", 100 * v); }
+std::string header(const std::string& title, const std::vector<std::string>& columns) {
+  std::string t = fmt::format("\n### {}\n\n| | {} |\n|---|", title, fmt::join(columns, " | "));
+  for (std::size_t i = 0; i < columns.size(); ++i) t += "---|";
+  return t + "\n";
+}
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+}  // namespace
+
+double mean_of(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+double std_of(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  const double m = mean_of(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+const PaperRow* PaperTable::find(const std::string& group, const std::string& row) const {
+  const auto it = rows.find({group, row});
+  return it == rows.end() ? nullptr : &it->second;
+}
+
+PaperTable read_paper_table(const std::string& dir, const std::string& protocol) {
+  PaperTable t;
+  const std::string path = dir + "/" + protocol + ".csv";
+  std::ifstream in(path);
+  if (!in) return t;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      if (t.source.empty()) t.source = line.substr(line.find_first_not_of("# "));
+      continue;
+    }
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    if (!line.empty() && line.back() == ',') f.emplace_back();
+    if (f.size() != 7)
+      throw Error(Exit::data, "{}:{}: {} fields, expected 7 (group,row,mean,std,rank,h0,dz)", path, n, f.size());
+    if (f[0] == "group") continue;  // the header
+    t.rows[{f[0], f[1]}] = PaperRow{f[2], f[3], f[4], f[5], f[6]};
+  }
+  return t;
+}
+
+void Report::table(const std::string& title, const std::vector<std::string>& columns,
+                   const std::vector<std::pair<std::string, std::vector<double>>>& rows) {
+  std::string t = header(title, columns);
+  for (const auto& [name, values] : rows) {
+    std::vector<std::string> cells;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      cells.push_back(pct(values[i]));
+      csv += fmt::format("{},{},{},{}\n", csv_cell(title), csv_cell(name), csv_cell(columns.at(i)), values[i]);
+    }
+    t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
+  }
+  fmt::print("{}", t);
+  std::fflush(stdout);
+  markdown += t;
+}
+
+void Report::text_table(const std::string& title, const std::vector<std::string>& columns,
+                        const std::vector<std::pair<std::string, std::vector<std::string>>>& rows) {
+  std::string t = header(title, columns);
+  for (const auto& [name, cells] : rows) {
+    t += fmt::format("| {} | {} |\n", name, fmt::join(cells, " | "));
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      csv += fmt::format("{},{},{},{}\n", csv_cell(title), csv_cell(name), csv_cell(columns.at(i)), csv_cell(cells[i]));
+  }
+  fmt::print("{}", t);
+  std::fflush(stdout);
+  markdown += t;
+}
+
+void Report::comparison(const std::string& title, const std::vector<MethodScores>& methods, std::size_t baseline,
+                        const PaperTable& paper, const std::string& paper_group) {
+  const std::size_t blocks = methods.empty() ? 0 : methods[0].scores.size();
+  for (const auto& m : methods)
+    if (m.scores.size() != blocks)
+      throw Error(Exit::software, "{}: {} has {} blocks, {} has {}", title, m.name, m.scores.size(), methods[0].name, blocks);
+  std::vector<std::vector<double>> scores;
+  for (const auto& m : methods) scores.push_back(m.scores);
+  const std::vector<double> rank = blocks > 0 ? friedman_mean_ranks(scores) : std::vector<double>(methods.size(), 0.0);
+  std::vector<double> p;
+  for (std::size_t i = 0; i < methods.size(); ++i)
+    if (i != baseline) p.push_back(wilcoxon_p(methods[i].scores, methods[baseline].scores));
+  const std::vector<double> ph = holm(p);
+  bool with_paper = false;
+  for (const auto& m : methods) with_paper = with_paper || paper.find(paper_group, m.paper_key) != nullptr;
+  std::vector<std::string> columns = {"mean", "STD", "Friedman rank", fmt::format("p vs {} (Holm)", methods[baseline].name),
+                                      "Cohen's dz"};
+  if (with_paper)
+    for (const char* c : {"paper mean", "paper STD", "paper rank", "paper H0 (p)", "paper dz"}) columns.emplace_back(c);
+  std::vector<std::pair<std::string, std::vector<std::string>>> rows;
+  for (std::size_t i = 0, j = 0; i < methods.size(); ++i) {
+    const auto& m = methods[i];
+    const bool base = i == baseline;
+    std::vector<std::string> cells = {
+        fmt::format("{:.2f}", 100 * mean_of(m.scores)), fmt::format("{:.2f}", 100 * std_of(m.scores)),
+        fmt::format("{:.2f}", rank[i]), base ? "–" : fmt::format("{:.2g}", ph[j]),
+        base ? "–" : fmt::format("{:.2f}", cohens_dz(m.scores, methods[baseline].scores))};
+    if (!base) ++j;
+    if (with_paper) {
+      const PaperRow* r = paper.find(paper_group, m.paper_key);
+      const auto cell = [](const std::string& s) { return s.empty() ? std::string("–") : s; };
+      for (const std::string* s : {&r->mean, &r->std, &r->rank, &r->h0, &r->dz})
+        cells.push_back(r == nullptr ? "–" : cell(*s));
+    }
+    rows.emplace_back(m.name, cells);
+  }
+  text_table(fmt::format("{} — {} blocks", title, blocks), columns, rows);
+  if (with_paper) {
+    const std::string note = fmt::format("\nPaper columns: {}\n", paper.source);
+    fmt::print("{}", note);
+    markdown += note;
+  }
+}
+
+void Report::write(const std::string& dir, const std::string& name) const {
+  std::filesystem::create_directories(dir);
+  std::ofstream md(dir + "/" + name + ".md"), cv(dir + "/" + name + ".csv");
+  md << markdown;
+  cv << csv;
+  if (!md || !cv) throw Error(Exit::usage, "--out: could not write {}/{}.md and .csv (is the folder writable?)", dir, name);
+}
+
+}  // namespace myoflow::tool
