@@ -48,7 +48,9 @@ if(MYOFLOW_FUZZ)
                         "CC=clang CXX=clang++, e.g. tests/fuzz/run.sh does")
   endif()
   # Every UBSan finding aborts (a crash the fuzzer keeps), none is only printed.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  # Line tables are enough for the stack traces and compile faster than full -g.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+                      -gline-tables-only)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -26,7 +26,8 @@ std::string scalar(const std::string& file, const YAML::Node& n, const std::stri
 
 void only_keys(const std::string& file, const YAML::Node& map, const std::set<std::string>& allowed, const char* where) {
   for (const auto& kv : map) {
-    const std::string k = kv.first.as<std::string>();
+    // A key may itself be a mapping or a list in YAML (`? [a, b] : 1`): refused, not converted.
+    const std::string k = scalar(file, kv.first, std::string("a key in ") + where);
     if (!allowed.contains(k)) {
       std::string known;
       for (const auto& a : allowed) known += (known.empty() ? "" : ", ") + a;
@@ -77,9 +78,10 @@ Graph load_graph(const std::string& path) {
     if (const auto h = s["hosts"]) {
       if (!h.IsMap() || h.size() == 0)
         fail(place_of(path, h), "settings.hosts must be a mapping of host name: address, e.g. { armband: 10.0.0.1 }");
-      for (const auto& kv : h)
-        g.hosts[kv.first.as<std::string>()] = {scalar(path, kv.second, "the address of host " + kv.first.as<std::string>()),
-                                               place_of(path, kv.first)};
+      for (const auto& kv : h) {
+        const std::string name = scalar(path, kv.first, "a host name in settings.hosts");
+        g.hosts[name] = {scalar(path, kv.second, "the address of host " + name), place_of(path, kv.first)};
+      }
     }
     if (s["roudi"]) {
       g.roudi = scalar(path, s["roudi"], "settings.roudi");
@@ -137,9 +139,10 @@ Graph load_graph(const std::string& path) {
     }
     if (const auto params = n["params"]) {
       if (!params.IsMap()) fail(place_of(path, params), "params must be a mapping of key: value");
-      for (const auto& kv : params)
-        node.params.push_back({kv.first.as<std::string>(), scalar(path, kv.second, "parameter " + kv.first.as<std::string>()),
-                               place_of(path, kv.first)});
+      for (const auto& kv : params) {
+        const std::string key = scalar(path, kv.first, "a parameter name");
+        node.params.push_back({key, scalar(path, kv.second, "parameter " + key), place_of(path, kv.first)});
+      }
     }
     g.nodes.push_back(std::move(node));
   }

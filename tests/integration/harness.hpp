@@ -54,8 +54,10 @@ struct Graph {
   /// Waits for every stage to exit cleanly (the sink ends at end of stream, the others forward
   /// it and exit); returns what the node called "sink" printed, if there is one.
   std::string finish(double timeout_s = 120) {
-    for (auto& [name, p] : stages) {
-      const auto code = p.wait(timeout_s);
+    for (auto& stage : stages) {
+      // Not a structured binding: clang 14 cannot capture one in CHECK_MESSAGE's lambda.
+      const std::string& name = stage.first;
+      const auto code = stage.second.wait(timeout_s);
       CHECK_MESSAGE(code.has_value(), name << " did not end; logs in " << dir);
       if (code) CHECK_MESSAGE(*code == 0, name << " failed: " << runtime::read_file(dir + "/" + name + ".log"));
     }

@@ -19,9 +19,6 @@ void log_power_squared(const double* x, double* out, std::uint32_t n) noexcept; 
 
 namespace {
 
-// numpy's spacing(1), the eps inside the log-power copy ln(V^2 + eps).
-constexpr double log_eps = std::numeric_limits<double>::epsilon();
-
 // Khushaba's root-squared moment normalisation: x^0.1 / 0.1.
 double root_moment(double x) noexcept { return std::pow(x, 0.1) / 0.1; }
 

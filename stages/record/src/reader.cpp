@@ -36,7 +36,8 @@ class Scanner {
   Scan run() {
     const std::size_t n = b_.size();
     if (n < preamble_bytes || std::memcmp(b_.data(), file_magic, preamble_bytes) != 0) {
-      if (std::memcmp(b_.data(), file_magic, std::min(n, preamble_bytes)) == 0)
+      // An empty segment is cut short as created too (and memcmp must not see its null data()).
+      if (n == 0 || std::memcmp(b_.data(), file_magic, std::min(n, preamble_bytes)) == 0)
         s_.torn = problem(0, n, fmt::format("the segment ends inside its preamble ({} of {} bytes): cut short as it "
                                             "was created", n, preamble_bytes));
       else

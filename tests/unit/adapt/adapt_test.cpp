@@ -137,7 +137,8 @@ TEST_CASE("input_gradient_only leaves the parameter gradients as they were") {
   net.input_gradient_only(g, {});
   CHECK(grads_of(net) == before);
   for (std::size_t i = 0; i < dinput_full.size(); ++i)
-    CHECK(net.input_gradient().data[i] == doctest::Approx(dinput_full[i]).epsilon(1e-5).scale(1e-7));
+    CHECK(static_cast<double>(net.input_gradient().data[i]) ==
+          doctest::Approx(static_cast<double>(dinput_full[i])).epsilon(1e-5).scale(1e-7));
 }
 
 TEST_CASE("the KL input gradient VAT follows matches finite differences") {
@@ -213,7 +214,7 @@ TEST_CASE("full-target adabn stores the mean and unbiased variance of the whole 
     CHECK(mean[j] == doctest::Approx(m).epsilon(1e-4).scale(1e-4));
     CHECK(var[j] == doctest::Approx(v).epsilon(1e-3));
   }
-  CHECK(net.dropout() == doctest::Approx(0.5f));   // restored
+  CHECK(static_cast<double>(net.dropout()) == doctest::Approx(0.5));   // restored
   CHECK(net.bn_momentum() == doctest::Approx(0.99));
 }
 

@@ -92,7 +92,8 @@ TEST_CASE("the appendix sets have shape {n_channels, F}: td 4, lsf9 9, tdpsd_pap
           "enhanced_td 21") {
   const std::pair<const char*, std::uint32_t> widths[] = {{"td", 4},      {"lsf9", 9},   {"tdpsd_paper", 6},
                                                           {"ninapro", 32}, {"sampen", 9}, {"enhanced_td", 21}};
-  for (const auto& [name, f] : widths) {
+  for (const auto& [set_name, f] : widths) {
+    const char* name = set_name;  // CAPTURE cannot take a structured binding under clang 14
     CAPTURE(name);
     CHECK(builtin_registry().create(name, window_cfg)->shape() == Shape{2, {10, f, 1}});
   }
@@ -389,7 +390,8 @@ TEST_CASE("an all-zero channel gives finite stand-ins, counted: lsf9 1, tdpsd_pa
   // (Levinson with R0 = 0). enhanced_td: SKEW, 11 AR, mobility and complexity.
   const std::pair<const char*, std::uint32_t> expected[] = {{"td", 0},      {"lsf9", 1},   {"tdpsd_paper", 6},
                                                             {"ninapro", 20}, {"sampen", 7}, {"enhanced_td", 14}};
-  for (const auto& [name, count] : expected) {
+  for (const auto& [set_name, count] : expected) {
+    const char* name = set_name;  // CAPTURE cannot take a structured binding under clang 14
     CAPTURE(name);
     std::uint32_t undefined = 0;
     const auto out = compute(name, w, {}, &undefined);

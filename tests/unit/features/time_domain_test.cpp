@@ -199,7 +199,8 @@ TEST_CASE("sets have shape {n_channels, F} with F as documented") {
       {"mob", 1},    {"comp", 1},   {"htd", 4},  {"ls4", 4}, {"ls9", 9},  {"tdpsd", 6}, {"tdar", 8},
       {"hjorth", 3},
   };
-  for (const auto& [name, width] : widths) {
+  for (const auto& [set_name, width] : widths) {
+    const char* name = set_name;  // CAPTURE cannot take a structured binding under clang 14
     CAPTURE(name);
     const auto set = builtin_registry().create(name, {7, 64, 2000.0});
     CHECK(set->shape() == Shape{2, {7, width, 1}});
@@ -242,7 +243,8 @@ TEST_CASE("an all-zero channel gives finite stand-ins (0) and counts them: MFL 1
       {"ls9", 1}, {"ls4", 1}, {"mfl", 1}, {"tdpsd", 6}, {"m0", 1}, {"wlf", 1}, {"hjorth", 2}, {"mob", 1},
       {"comp", 1}, {"htd", 0}, {"tdar", 0}, {"ar", 0}, {"cc", 0}, {"mav", 0}, {"msr", 0}, {"ls", 0}, {"var", 0},
   };
-  for (const auto& [name, count] : expected_undefined) {
+  for (const auto& [set_name, count] : expected_undefined) {
+    const char* name = set_name;  // CAPTURE cannot take a structured binding under clang 14
     CAPTURE(name);
     auto set = builtin_registry().create(name, window_cfg);
     std::vector<double> out(set->shape().size());

@@ -124,13 +124,13 @@ TEST_CASE("electrode shift rotates the channel pattern by day x shift channels")
   ingest::Synthetic day1(cfg);
   for (std::uint32_t g = 0; g < 4; ++g) {
     const auto a = day0.pattern(g), b = day1.pattern(g);
-    for (std::uint32_t c = 0; c < 8; ++c) CHECK(b[(c + 2) % 8] == doctest::Approx(a[c]).epsilon(1e-6));
+    for (std::uint32_t c = 0; c < 8; ++c) CHECK(static_cast<double>(b[(c + 2) % 8]) == doctest::Approx(static_cast<double>(a[c])).epsilon(1e-6));
   }
   // A fractional shift moves the peak between electrodes: day 3 at 0.5 ch/day peaks 1.5 channels on.
   cfg.shift_channels = 0.5;
   cfg.day = 3;
   const auto p = ingest::Synthetic(cfg).pattern(1);  // day 0 peak at channel 2
-  CHECK(p[3] == doctest::Approx(p[4]).epsilon(1e-5));
+  CHECK(static_cast<double>(p[3]) == doctest::Approx(static_cast<double>(p[4])).epsilon(1e-5));
   CHECK(p[3] > p[2]);
   // And the signal follows: the loudest channel of gesture 1 on day 1 of the integer shift is 4.
   cfg.shift_channels = 2.0;

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <span>
@@ -266,7 +267,7 @@ TEST_CASE("backward of tiny networks matches finite differences within 1e-2 with
     const auto ce = [](ConstTensorView z, const std::vector<int>& y) {
       double total = 0.0;
       for (std::size_t r = 0; r < z.dims.n; ++r) {
-        double mx = -INFINITY, s = 0.0;
+        double mx = -std::numeric_limits<double>::infinity(), s = 0.0;
         for (std::size_t j = 0; j < z.dims.c; ++j) mx = std::max(mx, static_cast<double>(z.data[r * z.dims.c + j]));
         for (std::size_t j = 0; j < z.dims.c; ++j) s += std::exp(static_cast<double>(z.data[r * z.dims.c + j]) - mx);
         total += mx + std::log(s) - static_cast<double>(z.data[r * z.dims.c + static_cast<std::size_t>(y[r])]);

@@ -221,7 +221,7 @@ TEST_CASE("element dropout drops single values, p 0 and eval mode are the identi
   const ConstTensorView y = d.forward({x.data(), {10, 1, 1, 100}}, Mode::train);
   std::size_t zeros = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    CHECK((y.data[i] == 0.0f || y.data[i] == doctest::Approx(4.0f)));
+    CHECK((y.data[i] == 0.0f || static_cast<double>(y.data[i]) == doctest::Approx(4.0)));
     zeros += y.data[i] == 0.0f ? 1 : 0;
   }
   CHECK(zeros > 180);
@@ -236,24 +236,24 @@ TEST_CASE("leaky relu keeps positives and scales negatives by 0.1, global poolin
   LeakyRelu act(0.1f);
   const ConstTensorView y = act.forward({x.data(), {1, 1, 1, 6}}, Mode::eval);
   const std::vector<float> want{-0.2f, -0.05f, 0.0f, 0.5f, 3.0f, -1.0f};
-  for (std::size_t i = 0; i < 6; ++i) CHECK(y.data[i] == doctest::Approx(want[i]));
+  for (std::size_t i = 0; i < 6; ++i) CHECK(static_cast<double>(y.data[i]) == doctest::Approx(static_cast<double>(want[i])));
 
   GlobalAvgPool pool;
   const std::vector<float> m{1, 10, 2, 20, 3, 30, 4, 40};  // (1, 2, 2, 2) NHWC
   const ConstTensorView p = pool.forward({m.data(), {1, 2, 2, 2}}, Mode::eval);
   CHECK(p.dims == Dims{1, 1, 1, 2});
-  CHECK(p.data[0] == doctest::Approx(2.5f));
-  CHECK(p.data[1] == doctest::Approx(25.0f));
+  CHECK(static_cast<double>(p.data[0]) == doctest::Approx(2.5));
+  CHECK(static_cast<double>(p.data[1]) == doctest::Approx(25.0));
 }
 
 TEST_CASE("softmax rows sum to 1 and stay finite for logits of 1000") {
   const std::vector<float> z{1000.0f, 999.0f, 0.0f, -1.0f, 0.0f, 1.0f};
   std::vector<float> p(6);
   softmax({z.data(), {2, 1, 1, 3}}, {p.data(), {2, 1, 1, 3}});
-  CHECK(p[0] == doctest::Approx(1.0 / (1.0 + std::exp(-1.0))));
+  CHECK(static_cast<double>(p[0]) == doctest::Approx(1.0 / (1.0 + std::exp(-1.0))));
   CHECK(p[2] == 0.0f);
-  CHECK(p[3] + p[4] + p[5] == doctest::Approx(1.0f));
-  CHECK(p[5] == doctest::Approx(std::exp(1.0) / (std::exp(-1.0) + 1.0 + std::exp(1.0))));
+  CHECK(static_cast<double>(p[3] + p[4] + p[5]) == doctest::Approx(1.0));
+  CHECK(static_cast<double>(p[5]) == doctest::Approx(std::exp(1.0) / (std::exp(-1.0) + 1.0 + std::exp(1.0))));
 }
 
 TEST_CASE("weight norm divides each row of v by its norm and scales it by g") {
@@ -264,9 +264,9 @@ TEST_CASE("weight norm divides each row of v by its norm and scales it by g") {
   wn.g()[1] = 1.0f;
   float w[6];
   wn.compute(w);
-  CHECK(w[0] == doctest::Approx(6.0f));
-  CHECK(w[2] == doctest::Approx(8.0f));
-  CHECK(w[4] == doctest::Approx(1.0 / std::sqrt(3.0)));
+  CHECK(static_cast<double>(w[0]) == doctest::Approx(6.0));
+  CHECK(static_cast<double>(w[2]) == doctest::Approx(8.0));
+  CHECK(static_cast<double>(w[4]) == doctest::Approx(1.0 / std::sqrt(3.0)));
   CHECK(wn.norms()[0] == doctest::Approx(5.0));
 }
 

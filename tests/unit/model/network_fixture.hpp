@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,7 +28,7 @@ inline std::vector<float> fixture_f32(const std::string& relative) {
 inline double max_abs_error(model::ConstTensorView got, const std::vector<double>& want) {
   double e = 0.0;
   const std::size_t n = got.dims.numel();
-  if (n != want.size()) return INFINITY;
+  if (n != want.size()) return std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) e = std::max(e, std::abs(static_cast<double>(got.data[i]) - want[i]));
   return e;
 }
@@ -35,7 +36,7 @@ inline double max_abs_error(model::ConstTensorView got, const std::vector<double
 /// max |got - want| / max(|want|, floor).
 inline double max_rel_error(const std::vector<double>& got, const std::vector<double>& want, double floor = 1e-12) {
   double e = 0.0;
-  if (got.size() != want.size()) return INFINITY;
+  if (got.size() != want.size()) return std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < got.size(); ++i)
     e = std::max(e, std::abs(got[i] - want[i]) / std::max(std::abs(want[i]), floor));
   return e;
