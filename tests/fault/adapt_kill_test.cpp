@@ -40,7 +40,8 @@ TEST_CASE("an adapt killed while it trains resumes from its store and never serv
 
   const auto code = l.process.wait(240);
   REQUIRE(code.has_value());
-  const std::string launch_log = text_of(l.log), resumed = text_of(adapt_log), infer = l.node_log("infer");
+  const std::string launch_log = text_of(l.log), infer = l.node_log("infer");
+  const std::string resumed = logged_since(text_of(adapt_log), before);  // the respawned adapt's
   const std::string report = l.node_out("sink");
   REQUIRE_MESSAGE(*code == 0, launch_log << resumed);
   CHECK(launch_log.find("adapt exited with 137: respawn 1") != std::string::npos);

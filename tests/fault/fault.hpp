@@ -130,6 +130,18 @@ struct Launch {
   }
 };
 
+/// The last report in a sink's stdout (a node started again may append to its files).
+inline std::string last_report(const std::string& out) {
+  const auto at = out.rfind("sink: ");
+  return at == std::string::npos ? out : out.substr(at);
+}
+
+/// What a node logged after `before` (the log at some moment): whether the launcher truncates
+/// or appends the log of a node it starts again.
+inline std::string logged_since(const std::string& log, const std::string& before) {
+  return log.compare(0, before.size(), before) == 0 ? log.substr(before.size()) : log;
+}
+
 /// Writes a graph file into dir and returns its path.
 inline std::string write_graph(const std::string& dir, const std::string& name, const std::string& yaml) {
   const std::string path = dir + "/" + name + ".yaml";

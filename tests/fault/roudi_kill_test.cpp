@@ -68,7 +68,7 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
   for (const char* node : {"sink", "features", "filter", "ingest"})
     CHECK_MESSAGE(count_of(log, std::string(node) + " ready (pid") == 2, node << ":\n" << log);
   // The second run's stream went through to its end with nothing lost on the way.
-  const std::string report = l.node_out("sink");
+  const std::string report = last_report(l.node_out("sink"));
   CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
   CHECK(report.find("stopped before end of stream") == std::string::npos);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -105,7 +105,7 @@ TEST_CASE("under an external RouDi that is killed and started again every node e
                   node << ":\n" << log);
     CHECK(count_of(log, std::string(node) + " ready (pid") == 2);
   }
-  CHECK(l.node_out("sink").find("stopped before end of stream") == std::string::npos);
+  CHECK(last_report(l.node_out("sink")).find("stopped before end of stream") == std::string::npos);
   CHECK(l.node_out("sink").find("sink: ") != std::string::npos);
   second.stop();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
