@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 
+#include "myoflow/record/sample_pack.hpp"
 #include "myoflow/record/writer.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -68,8 +69,11 @@ std::string description(const Node& node, const std::vector<ParamSpec>& sp) {
   gethostname(host, sizeof host - 1);
   std::string t = fmt::format("writer: myoflow-record\nnode: {}\nstage_id: {}\nhost: {}\npid: {}\nparams:\n", node.name(),
                               node.stage_id(), host, getpid());
-  for (const auto& s : sp)
+  for (const auto& s : sp) {
+    const std::string port = s.key.substr(0, s.key.find('.'));  // inN.*: only the ports in use
+    if (port.size() == 3 && port[0] == 'i' && port[1] == 'n' && node.params().str(port).empty()) continue;
     if (!node.params().str(s.key).empty()) t += fmt::format("  {}: {}\n", s.key, node.params().str(s.key));
+  }
   if (const std::string& g = node.params().str("graph"); !g.empty()) {
     std::string text;
     try {
@@ -163,12 +167,19 @@ void run(Node& node) {
       if (ports[i].second != msg::TypeTraits<T>::name) return;
       auto sub = std::make_shared<Subscriber<T>>(node.subscriber<T>(ports[i].first));
       in.gaps = [sub] { return sub->counters().seq.gaps(); };
-      in.drain = [sub, i, &in](record::Writer& w) -> std::size_t {
+      auto scratch = std::make_shared<std::vector<unsigned char>>(sizeof(T));  // a packed SampleBlock
+      in.drain = [sub, i, &in, scratch](record::Writer& w) -> std::size_t {
         std::size_t n = 0;
         while (auto m = sub->take()) {
           ++n;
           try {
-            w.append(i, &*m, recorded_bytes(*m), realtime_ns(), m.t_taken_ns());
+            if constexpr (std::is_same_v<T, msg::SampleBlock>) {
+              const std::size_t packed = record::pack_sample_block(*m, scratch->data());
+              w.append(i, scratch->data(), static_cast<std::uint32_t>(packed), realtime_ns(), m.t_taken_ns(),
+                       record::flag_packed_rows);
+            } else {
+              w.append(i, &*m, recorded_bytes(*m), realtime_ns(), m.t_taken_ns());
+            }
           } catch (const Error& e) {
             ++in.dropped;
             if ((in.dropped & (in.dropped - 1)) == 0)  // the 1st, 2nd, 4th, ...: loud but bounded

@@ -77,7 +77,7 @@ TEST_CASE("ingest -> record over shared memory, replayed through ingest rec: -> 
   Graph g("myoflow-record-replay");
   const std::string first = g.dir + "/first", second = g.dir + "/second";
   g.start("record", lossless({bin("myoflow-record"), "stage_id=2", "in0=raw", "dir=" + first, "fsync=interval:100",
-                              "rotate_mb=4"}, "in0"));
+                              "rotate_mb=1"}, "in0"));
   g.start("ingest", lossless({bin("myoflow-ingest"), "stage_id=1", "source=" + source, "pace=fast", "out=raw"}, "out"));
   g.finish();
   // The replay: the first recording through ingest's rec: source, recorded again.
@@ -151,7 +151,7 @@ TEST_CASE("a recorder killed with SIGKILL mid-run loses nothing it wrote, its cu
     }
     // A power cut inside the last record: the reader reports the tear at that record and keeps the rest.
     const auto& last = s.messages.back();
-    std::vector<std::uint8_t> cut(seg.bytes.begin(), seg.bytes.begin() + static_cast<std::ptrdiff_t>(last.offset + 2000));
+    std::vector<std::uint8_t> cut(seg.bytes.begin(), seg.bytes.begin() + static_cast<std::ptrdiff_t>(last.offset + record::record_bytes(last.payload_bytes) / 2));
     test::write_bytes(g.dir + "/cut.myorec", cut);
     const record::Scan t = record::read_segment(g.dir + "/cut.myorec").scan;
     REQUIRE(t.torn);

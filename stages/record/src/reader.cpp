@@ -160,7 +160,13 @@ class Scanner {
                                                               "does not allow", h.stream, h.payload_bytes)));
       return;
     }
-    MessageRef m{pos, h.number, h.t_ns, h.stream, h.payload_bytes, 0};
+    const Stream& st = s_.header.streams[h.stream];
+    if ((h.flags & ~flag_packed_rows) != 0 || ((h.flags & flag_packed_rows) != 0 && st.type != "SampleBlock")) {
+      s_.index_problems.push_back(problem(pos, 0, fmt::format("a {} message with flags {:#x}, which this reader does not "
+                                                              "know", st.type, h.flags)));
+      return;
+    }
+    MessageRef m{pos, h.number, h.t_ns, h.stream, h.payload_bytes, 0, h.flags};
     if (h.payload_bytes >= offsetof(msg::Header, seq) + sizeof(std::uint64_t))
       m.seq = load<std::uint64_t>(p + offsetof(msg::Header, seq));
     s_.messages.push_back(m);

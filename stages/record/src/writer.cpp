@@ -157,12 +157,13 @@ void Writer::open_segment(std::int64_t now_mono_ns) {
 }
 
 void Writer::write_record(Kind kind, std::uint32_t stream, const void* a, std::size_t an, const void* b,
-                          std::size_t bn, std::int64_t t_ns) {
+                          std::size_t bn, std::int64_t t_ns, std::uint16_t flags) {
   const std::size_t payload = an + bn;
   const std::size_t total = record_bytes(payload);
   RecordHead h{};
   h.magic = record_magic;
   h.kind = static_cast<std::uint16_t>(kind);
+  h.flags = flags;
   h.stream = stream;
   h.payload_bytes = static_cast<std::uint32_t>(payload);
   h.number = records_;
@@ -197,7 +198,7 @@ void Writer::write_record(Kind kind, std::uint32_t stream, const void* a, std::s
 }
 
 void Writer::append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns,
-                    std::int64_t now_mono_ns) {
+                    std::int64_t now_mono_ns, std::uint16_t flags) {
   if (stream >= streams_.size() || bytes > streams_[stream].type_bytes)
     throw Error(Exit::software, "recording: stream {} with {} bytes does not fit the stream table", stream, bytes);
   if (fd_ < 0) open_segment(now_mono_ns);
@@ -213,7 +214,7 @@ void Writer::append(std::uint32_t stream, const void* message, std::uint32_t byt
     }
   }
   const std::uint64_t offset = size_;
-  write_record(Kind::message, stream, message, bytes, nullptr, 0, t_ns);
+  write_record(Kind::message, stream, message, bytes, nullptr, 0, t_ns, flags);
   std::uint64_t seq = 0;  // where the reader finds it too (reader.cpp)
   if (bytes >= offsetof(msg::Header, seq) + sizeof seq)
     std::memcpy(&seq, static_cast<const unsigned char*>(message) + offsetof(msg::Header, seq), sizeof seq);

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "myoflow/record/format.hpp"
+#include "myoflow/record/sample_pack.hpp"
 #include "myoflow/schemas.hpp"
 
 namespace myoflow::record {
@@ -68,6 +69,7 @@ struct MessageRef {
   std::uint32_t stream = 0;
   std::uint32_t payload_bytes = 0;
   std::uint64_t seq = 0;     // Header.seq of the message (0 if the payload is too short to hold one)
+  std::uint16_t flags = 0;   // the record head's: flag_packed_rows
 };
 
 struct Trailer {
@@ -114,6 +116,10 @@ template <msg::Topic T> bool decode(const Segment& seg, const MessageRef& m, T& 
   if (s.type != msg::TypeTraits<T>::name || s.type_bytes != sizeof(T) || s.schema_version != msg::schema_version ||
       m.payload_bytes > sizeof(T))
     return false;
+  if ((m.flags & flag_packed_rows) != 0) {
+    if constexpr (std::is_same_v<T, msg::SampleBlock>) return unpack_sample_block(seg.payload(m), out);
+    return false;
+  }
   auto* p = reinterpret_cast<unsigned char*>(&out);
   std::memcpy(p, seg.bytes.data() + m.offset + head_bytes, m.payload_bytes);
   std::memset(p + m.payload_bytes, 0, sizeof(T) - m.payload_bytes);

@@ -83,7 +83,9 @@ class Writer {
   /// Header.seq, read for the index, is at byte 8). t_ns: CLOCK_REALTIME when it was taken.
   /// now_mono_ns: for rotate_s and the interval policy (CLOCK_MONOTONIC). Throws
   /// Error(Exit::unavailable) if it cannot be written.
-  void append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns, std::int64_t now_mono_ns);
+  /// flags: the record head's (flag_packed_rows: a SampleBlock packed by sample_pack.hpp).
+  void append(std::uint32_t stream, const void* message, std::uint32_t bytes, std::int64_t t_ns, std::int64_t now_mono_ns,
+              std::uint16_t flags = 0);
   /// Interval fsync and rotation by time while no message comes.
   void tick(std::int64_t now_mono_ns);
   /// Input losses to put in the trailers (the recorder's seq gaps and write drops per stream).
@@ -99,7 +101,7 @@ class Writer {
   void open_segment(std::int64_t now_mono_ns);
   void close_segment(CloseReason why);
   void write_record(Kind kind, std::uint32_t stream, const void* a, std::size_t an, const void* b, std::size_t bn,
-                    std::int64_t t_ns);
+                    std::int64_t t_ns, std::uint16_t flags = 0);
   void write_index();
   void sync(std::int64_t now_mono_ns);  // now: the caller's clock, for the interval policy
 
