@@ -113,6 +113,20 @@ void Writer::open_segment(std::int64_t now_mono_ns) {
   path_ = segment_path(cfg_.dir, cfg_.name, next_segment_);
   fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error(Exit::unavailable, "recording segment {}: cannot create it: {}", path_, std::strerror(errno));
+  try {
+    start_segment(now_mono_ns);
+  } catch (...) {
+    // A segment without its whole header holds nothing: remove it, and the next append tries again.
+    ::close(fd_);
+    fd_ = -1;
+    ::unlink(path_.c_str());
+    --stats_.segments;
+    throw;
+  }
+  ++next_segment_;
+}
+
+void Writer::start_segment(std::int64_t now_mono_ns) {
   // The new file's name is in the folder only once the folder itself is synced.
   if (const int dfd = ::open(cfg_.dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
     (void)::fsync(dfd);
@@ -153,7 +167,6 @@ void Writer::open_segment(std::int64_t now_mono_ns) {
   }
   std::memcpy(p, cfg_.text.data(), cfg_.text.size());
   write_record(Kind::header, 0, header_payload_.data(), header_payload_.size(), nullptr, 0, h.created_unix_ns);
-  ++next_segment_;
 }
 
 void Writer::write_record(Kind kind, std::uint32_t stream, const void* a, std::size_t an, const void* b,

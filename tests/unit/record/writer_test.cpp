@@ -6,6 +6,9 @@
 
 #include <doctest/doctest.h>
 
+#include <signal.h>
+#include <sys/resource.h>
+
 #include "myoflow/record/reader.hpp"
 #include "myoflow/record/segments.hpp"
 #include "myoflow/runtime/clock.hpp"
@@ -244,6 +247,45 @@ TEST_CASE("append allocates nothing, index records and fsync included") {
   for (std::uint64_t k = 1; k < 50; ++k) w.append(0, &b, sizeof b, 0, 0);
   const long during = model_test_allocations() - before;
   CHECK(during == 0);
+}
+
+TEST_CASE("a write the file system refuses throws, leaves the segment whole to its last record, and recording goes on after") {
+  test::ScratchDir dir("full");
+  WriterConfig cfg;
+  cfg.dir = dir.path;
+  cfg.fsync = parse_fsync("none");
+  Writer w(cfg, {test::block_stream()});
+  // A file size limit stands in for a full disk: write(2) then fails (EFBIG) part-way through a record.
+  rlimit old{};
+  getrlimit(RLIMIT_FSIZE, &old);
+  const auto old_handler = signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 50'000;
+  REQUIRE(setrlimit(RLIMIT_FSIZE, &small) == 0);
+  std::uint64_t written = 0, refused = 0;
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    const auto b = block(k);
+    try {
+      w.append(0, &b, sizeof b, 0, 0);
+      ++written;
+    } catch (const Error& e) {
+      ++refused;
+      CHECK(e.code() == Exit::unavailable);
+      CHECK(std::string(e.what()).find(w.path()) != std::string::npos);
+    }
+  }
+  setrlimit(RLIMIT_FSIZE, &old);
+  signal(SIGXFSZ, old_handler);
+  CHECK(written == 11);  // 11 records of 4.4 KiB fit in 50 000 bytes with the header
+  CHECK(refused == 9);
+  CHECK(w.stats().write_errors == 9);
+  const auto b = block(99);
+  w.append(0, &b, sizeof b, 0, 0);  // room again: it goes on
+  w.close();
+  const Segment seg = read_segment(w.path());
+  CHECK(seg.scan.clean());
+  REQUIRE(seg.scan.messages.size() == 12);
+  CHECK(seg.scan.messages.back().seq == 99);
 }
 
 TEST_CASE("bad configurations are refused with what to change") {

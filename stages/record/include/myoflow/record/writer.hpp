@@ -99,6 +99,7 @@ class Writer {
 
  private:
   void open_segment(std::int64_t now_mono_ns);
+  void start_segment(std::int64_t now_mono_ns);  // preamble and header of the new file
   void close_segment(CloseReason why);
   void write_record(Kind kind, std::uint32_t stream, const void* a, std::size_t an, const void* b, std::size_t bn,
                     std::int64_t t_ns, std::uint16_t flags = 0);
