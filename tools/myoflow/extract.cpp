@@ -56,7 +56,7 @@ Extracted extract(const ExtractOptions& o) {
     ingest::for_each_block(*rec, block, [&](std::size_t first, std::uint32_t n, std::int32_t label) {
       ingest::copy_block(*rec, first, n, buf.data(), msg::max_block_samples);
       if (streaming) streaming->process(buf.data(), msg::max_block_samples, buf.data(), msg::max_block_samples, rec->n_channels, n);
-      pipeline.push(buf.data(), msg::max_block_samples, n, rec->recording_id, first, label,
+      pipeline.push(buf.data(), msg::max_block_samples, n, rec->recording_id, rec->first_sample + first, label,
                     [&](const features::FeatureOutput& out) {
                       auto& v = values[out.set];
                       for (std::uint32_t i = 0; i < out.shape.size(); ++i) v.push_back(static_cast<float>(out.values[i]));
