@@ -61,7 +61,10 @@ if(MYOFLOW_SANITIZE)
   if(MYOFLOW_FUZZ)
     message(FATAL_ERROR "MYOFLOW_FUZZ already instruments with ASan and UBSan; leave MYOFLOW_SANITIZE off")
   endif()
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  # GCC 12's -Wmaybe-uninitialized misfires inside libstdc++ (std::regex, std::function) under ASan's
+  # instrumentation; the Release build keeps the warning as an error.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+                      $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

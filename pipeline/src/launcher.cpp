@@ -12,6 +12,7 @@
 #include <sstream>
 #include <functional>
 #include <map>
+#include <set>
 #include <thread>
 #include <ctime>
 
@@ -297,6 +298,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
       if (r.process.pid() > 0) pids.emplace_back(r.node->id, r.process.pid());
     write_state(state, roudi_pid, monitor.pid(), pids);
   };
+  std::set<const Node*> spawned;  // a node started again appends to its log, so why it died stays readable
   auto start = [&](Running& r) {
     std::vector<std::string> argv = {o.bin_dir + "/myoflow-" + r.node->stage, "name=" + r.node->id,
                                      "stage_id=" + std::to_string(r.stage_id),
@@ -306,6 +308,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     po.stderr_path = log_dir + "/" + r.node->id + ".log";
     po.stdout_path = o.work_dir + "/" + r.node->id + ".out";
     po.ready_pipe = true;
+    po.append = !spawned.insert(r.node).second;
     r.process = runtime::ChildProcess::spawn(argv, po);
     if (auto* b = board.find(r.node->id)) {
       b->pid = r.process.pid();
@@ -383,7 +386,24 @@ int launch(const Graph& given, const LaunchOptions& o) {
   try {
     for (auto& r : nodes) start(r);
     const std::int64_t deadline = o.timeout_s > 0 ? runtime::now_ns() + static_cast<std::int64_t>(o.timeout_s * 1e9) : 0;
+    // Once every required node has ended, the others get optional_grace_s to finish (adapt's
+    // last adaptation); one that cannot end (respawned after its inputs' end of stream went by)
+    // is then stopped rather than holding the graph for ever.
+    std::int64_t optional_deadline = 0;
     while (std::any_of(nodes.begin(), nodes.end(), [](const Running& r) { return !r.done; })) {
+      if (optional_deadline == 0 && std::all_of(nodes.begin(), nodes.end(), [](const Running& r) {
+            return r.done || !r.node->required;
+          })) {
+        optional_deadline = runtime::now_ns() + static_cast<std::int64_t>(o.optional_grace_s * 1e9);
+        std::string left;
+        for (const auto& r : nodes)
+          if (!r.done) left += (left.empty() ? "" : ", ") + r.node->id;
+        log::info("every required node has ended; waiting up to {:.0f} s for {} (not required)", o.optional_grace_s, left);
+      }
+      if (optional_deadline != 0 && runtime::now_ns() > optional_deadline) {
+        stop_all("the required nodes ended and the optional ones did not within optional_grace_s");
+        break;
+      }
       for (const auto& st : monitor.poll()) board.update(st);
       view.tick();
       if (g_signal != 0) {

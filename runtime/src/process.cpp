@@ -50,10 +50,9 @@ ChildProcess ChildProcess::spawn(const std::vector<std::string>& argv, const Opt
     if (pipe2(ready, O_CLOEXEC) != 0) throw Error(Exit::software, "pipe: {}", std::strerror(errno));
     posix_spawn_file_actions_adddup2(&fa, ready[1], 3);  // dup2 clears O_CLOEXEC on fd 3
   }
-  if (!opts.stdout_path.empty())
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, opts.stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND, 0644);
-  if (!opts.stderr_path.empty())
-    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, opts.stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND, 0644);
+  const int flags = O_WRONLY | O_CREAT | O_APPEND | (opts.append ? 0 : O_TRUNC);
+  if (!opts.stdout_path.empty()) posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, opts.stdout_path.c_str(), flags, 0644);
+  if (!opts.stderr_path.empty()) posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, opts.stderr_path.c_str(), flags, 0644);
   // The child must not inherit a blocked signal mask (our nodes block SIGINT/SIGTERM in every thread).
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);

@@ -25,7 +25,7 @@ TEST_CASE("myoflow demo calibrates, streams the bundled test block with a live m
                                      "--source", "bundled:?split=test&cycles=0", "--policy", "every:20", "--epochs", "2",
                                      "--pace", "x10", "--transport", transport, "--work-dir", dir + "/" + transport},
                                     o);
-    const auto code = demo.wait(240);
+    const auto code = demo.wait(280);
     REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
     CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
     const std::string out = read_file(o.stdout_path);
@@ -41,15 +41,42 @@ TEST_CASE("myoflow demo calibrates, streams the bundled test block with a live m
     CHECK(out.find("end to end") != std::string::npos);
     CHECK(out.find("sink_static: ") != std::string::npos);
     CHECK(out.find("hop      features -> infer_static") != std::string::npos);
-    // Both branches saw every window, and at least one adapted model served some of them.
+    // Both branches saw every window, and adapted models were published while the stream ran
+    // (which windows they serve depends on the machine's load: the live swap itself is held by
+    // the self-calibration integration test).
     CHECK(out.find("; 0 gaps, 0 out of order, 0 refused\n", out.find("sink_static: ")) != std::string::npos);
-    CHECK(out.find("v2 published after") != std::string::npos);
-    CHECK(out.find("model version 2: ") != std::string::npos);
+    CHECK(out.find(" windows: v2 published after") != std::string::npos);
     CHECK(out.find("served model against the start model") != std::string::npos);
-    CHECK(out.find("\n  v2 ") != std::string::npos);
+    CHECK(out.find("\n  v1 (start) ") != std::string::npos);
     CHECK(out.find("\n  all ") != std::string::npos);
     CHECK(out.find("without a static twin") == std::string::npos);
   }
+}
+
+TEST_CASE("myoflow demo --cross-day calibrates on the bundled Kanoga day 1 and adapts across days 2 and 3") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-demo-cross-day").string();
+  ChildProcess::Options o;
+  o.stdout_path = dir + ".out";
+  o.stderr_path = dir + ".log";
+  auto demo = ChildProcess::spawn({executable_dir() + "/myoflow", "demo", "--cross-day", "--epochs", "5", "--work-dir", dir}, o);
+  const auto code = demo.wait(280);
+  REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
+  CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
+  const std::string out = read_file(o.stdout_path);
+  INFO(out);
+  // Both days reached both branches whole (32 segments of 28 windows a day), no filter stage.
+  CHECK(out.find("sink: 1793 messages") != std::string::npos);
+  CHECK(out.find("sink_static: 1793 messages") != std::string::npos);
+  CHECK(out.find("hop      ingest -> features") != std::string::npos);
+  CHECK(out.find("session 2: 896 windows") != std::string::npos);
+  CHECK(out.find("session 3: 896 windows") != std::string::npos);
+  // One adaptation at the end of each day; the first is published while day 3 streams (it is
+  // swapped in if it arrives before the day ends, which depends on the machine's load).
+  CHECK(out.find("adapt: 2 adaptations (2 published") != std::string::npos);
+  CHECK(out.find("end of session on 896 windows: v2 published") != std::string::npos);
+  CHECK(out.find("\n  session 2 v1 (start) ") != std::string::npos);
+  CHECK(out.find("\n  session 3 ") != std::string::npos);
+  CHECK(out.find("without a static twin") == std::string::npos);
 }
 
 }  // TEST_SUITE

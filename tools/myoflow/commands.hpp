@@ -16,15 +16,16 @@ std::string make_work_dir(const std::string& requested, const char* prefix);
 void print_node_outputs(const pipeline::Graph& g, const std::string& work_dir);
 
 struct DemoOptions {
-  std::string train_source = "bundled:?split=train";    // calibration: the labelled session
-  std::string source = "bundled:?split=test";  // the unlabelled session: 4 cycles of 11 gestures of 5 s, real EMG
-  std::string method = "scadann";              // "off": no relabel, no adapt, the start model serves throughout
-  std::string policy = "every:60";             // adapt.policy: every minute of data
-  int epochs = 5;                              // adapt.max_epochs
-  std::string transport = "iox";  // of every edge
-  std::string pace = "x10";
+  bool cross_day = false;    // the bundled Kanoga days instead of the 3DC participant's two blocks
+  std::string train_source;  // calibration, the labelled session; "" = the profile's
+  std::string source;        // the unlabelled session(s); "" = the profile's
+  std::string method = "scadann";  // "off": no relabel, no adapt, the start model serves throughout
+  std::string policy;              // adapt.policy; "" = every:60 (3DC), session (cross-day)
+  int epochs = 0;                  // adapt.max_epochs; 0 = 5 (3DC), 30 (cross-day)
+  std::string transport = "iox";   // of every edge
+  std::string pace;                // ingest.pace; "" = x10 (3DC), x4 (cross-day)
   double timeout_s = 600;
-  std::string work_dir;           // logs; "" = a fresh folder under /tmp
+  std::string work_dir;  // logs; "" = a fresh folder under /tmp
 };
 int run_demo(const DemoOptions& o);
 

@@ -8,6 +8,8 @@
 // publishes each candidate its guard accepts; infer swaps it in between two windows. At the end
 // the served and the static predictions are compared window by window, per served version,
 // against the ground truth the stream carries, beside the per-stage latency report.
+// --cross-day does the same across days: the bundled Kanoga subject's day 1 labelled, days 2 and
+// 3 (the armband put back on in other placements) unlabelled, one adaptation at each day's end.
 
 #include <unistd.h>
 
@@ -16,6 +18,7 @@
 #include <map>
 
 #include "commands.hpp"
+#include "myoflow/ingest/bundle.hpp"
 #include "myoflow/pipeline/launcher.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -54,19 +57,60 @@ pipeline::Node node(std::string id, std::string stage, std::vector<std::pair<std
   return n;
 }
 
-// The demo graph, written out here rather than read from pipeline/graphs/ (selfcal.yaml is the
-// same loop) so that the demo runs from an installed copy too. The signal edges are lossless
-// (overflow: block); what adapt reads drops the oldest of a deep queue instead, so the live path
-// never waits for it.
-pipeline::Graph demo_graph(const DemoOptions& o, const std::string& dir) {
+// What differs between the two demonstrations: the 3DC participant within one visit (1000 Hz,
+// band-pass filter, the paper's window lengths) and the Kanoga subject across days (200 Hz
+// segments already filtered upstream, 150 ms windows, the heuristic's lengths shortened to fit
+// 1.5-s segments, one adaptation per day). Every value here is a stage parameter.
+struct Profile {
+  std::string train_source, source, policy, pace;
+  int epochs;
+  bool filter;                          // a filter stage before features
+  std::vector<std::string> train_args;  // extra `myoflow train` / `extract` options
+  std::vector<std::pair<std::string, std::string>> features, relabel, adapt;
+};
+
+std::string bundled_kanoga_root() {
+  return (std::filesystem::path(ingest::default_bundle_path()).parent_path() / "kanoga").string();
+}
+
+Profile profile_of(const DemoOptions& o) {
+  Profile p;
+  if (!o.cross_day) {
+    p = {"bundled:?split=train", "bundled:?split=test", "every:60", "x10", 5, true, {}, {}, {}, {}};
+  } else {
+    const std::string k = "kanoga:" + bundled_kanoga_root() + "?subject=1&day=";
+    // x4: a day streams in 12 s, so the model adapted on day 2 (a few seconds of training) serves
+    // most of day 3.
+    p = {k + "1", k + "2,3&order=shuffled", "session", "x4", 30, false, {"--filter", "none"},
+         {{"filter", "none"}, {"window_ms", "150"}, {"hop_ms", "50"}},
+         {{"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}},
+         {{"min_windows", "200"}, {"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}}};
+  }
+  if (!o.train_source.empty()) p.train_source = o.train_source;
+  if (!o.source.empty()) p.source = o.source;
+  if (!o.policy.empty()) p.policy = o.policy;
+  if (!o.pace.empty()) p.pace = o.pace;
+  if (o.epochs > 0) p.epochs = o.epochs;
+  return p;
+}
+
+// The demo graph, written out here rather than read from pipeline/graphs/ (selfcal.yaml and
+// kanoga-selfcal.yaml are the same loops) so that the demo runs from an installed copy too. The
+// signal edges are lossless (overflow: block); what adapt reads drops the oldest of a deep queue
+// instead, so the live path never waits for it.
+pipeline::Graph demo_graph(const DemoOptions& o, const Profile& pr, const std::string& dir) {
   const std::string t = o.transport;
   const std::string model = dir + "/start.myom";
   const bool adapting = o.method != "off";
   // Cyclone cannot block a publisher over shared memory (the checker says so): over dds the
   // signal edges are deep queues instead.
   const std::string signal_overflow = t == "iox" ? "block" : "drop-oldest";
+  auto with = [](std::vector<std::pair<std::string, std::string>> a, const std::vector<std::pair<std::string, std::string>>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
   pipeline::Graph g;
-  g.name = "demo";
+  g.name = o.cross_day ? "demo-cross-day" : "demo";
   g.file = "myoflow demo";
   g.nodes.push_back(node("sink", "sink", {{"in", "predictions"}, {"in.transport", t}, {"in.depth", "256"},
                                           {"type", "Prediction"}, {"dump", dir + "/served"}}));
@@ -74,18 +118,21 @@ pipeline::Graph demo_graph(const DemoOptions& o, const std::string& dir) {
     g.nodes.push_back(node("sink_static", "sink", {{"in", "predictions_static"}, {"in.transport", t}, {"in.depth", "256"},
                                                    {"type", "Prediction"}, {"report_s", "0"}, {"dump", dir + "/static"}}));
     pipeline::Node a = node("adapt", "adapt",
-                            {{"features", "features"}, {"features.transport", t}, {"features.depth", "256"},
-                             {"predictions", "predictions"}, {"predictions.transport", t}, {"predictions.depth", "256"},
-                             {"labels", "labels"}, {"labels.transport", t}, {"labels.depth", "256"},
-                             {"model", "model"}, {"model.transport", t}, {"source", dir + "/source"},
-                             {"model_file", model}, {"store", dir + "/store"}, {"method", o.method},
-                             {"policy", o.policy}, {"max_epochs", std::to_string(o.epochs)}});
+                            with({{"features", "features"}, {"features.transport", t}, {"features.depth", "256"},
+                                  {"predictions", "predictions"}, {"predictions.transport", t}, {"predictions.depth", "256"},
+                                  {"labels", "labels"}, {"labels.transport", t}, {"labels.depth", "256"},
+                                  {"model", "model"}, {"model.transport", t}, {"source", dir + "/source"},
+                                  {"model_file", model}, {"store", dir + "/store"}, {"method", o.method},
+                                  {"policy", pr.policy}, {"max_epochs", std::to_string(pr.epochs)}},
+                                 pr.adapt));
     a.respawn = "on-failure";  // it resumes from its store
     a.required = false;        // the live path goes on without it
     g.nodes.push_back(a);
-    g.nodes.push_back(node("relabel", "relabel", {{"in", "predictions"}, {"in.transport", t}, {"in.depth", "256"},
-                                                  {"out", "labels"}, {"out.transport", t}, {"method", "heuristic"},
-                                                  {"look_back", "true"}, {"wait_for_subscribers_s", "10"}}));
+    g.nodes.push_back(node("relabel", "relabel",
+                           with({{"in", "predictions"}, {"in.transport", t}, {"in.depth", "256"}, {"out", "labels"},
+                                 {"out.transport", t}, {"method", "heuristic"}, {"look_back", "true"},
+                                 {"wait_for_subscribers_s", "10"}},
+                                pr.relabel)));
     g.nodes.push_back(node("infer_static", "infer",
                            {{"in", "features"}, {"in.transport", t}, {"in.depth", "256"}, {"out", "predictions_static"},
                             {"out.transport", t}, {"model", "model_static"}, {"model.transport", t},
@@ -95,15 +142,19 @@ pipeline::Graph demo_graph(const DemoOptions& o, const std::string& dir) {
                                             {"out", "predictions"}, {"out.transport", t}, {"model", "model"},
                                             {"model.transport", t}, {"model_file", model},
                                             {"wait_for_subscribers_s", "10"}}));
-  g.nodes.push_back(node("features", "features", {{"in", "filtered"}, {"in.transport", t}, {"in.depth", "64"},
-                                                  {"in.overflow", signal_overflow}, {"out", "features"}, {"out.transport", t},
-                                                  {"sets", "tsd"}, {"wait_for_subscribers_s", "10"}}));
-  g.nodes.push_back(node("filter", "filter", {{"in", "raw"}, {"in.transport", t}, {"in.depth", "64"},
-                                              {"in.overflow", signal_overflow}, {"out", "filtered"}, {"out.transport", t},
-                                              {"out.depth", "64"}, {"out.overflow", signal_overflow},
-                                              {"wait_for_subscribers_s", "10"}}));
-  g.nodes.push_back(node("ingest", "ingest", {{"source", o.source}, {"out", "raw"}, {"out.transport", t},
-                                              {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", o.pace}}));
+  const std::string signal = pr.filter ? "filtered" : "raw";
+  g.nodes.push_back(node("features", "features",
+                         with({{"in", signal}, {"in.transport", t}, {"in.depth", "64"}, {"in.overflow", signal_overflow},
+                               {"out", "features"}, {"out.transport", t}, {"sets", "tsd"},
+                               {"wait_for_subscribers_s", "10"}},
+                              pr.features)));
+  if (pr.filter)
+    g.nodes.push_back(node("filter", "filter", {{"in", "raw"}, {"in.transport", t}, {"in.depth", "64"},
+                                                {"in.overflow", signal_overflow}, {"out", "filtered"}, {"out.transport", t},
+                                                {"out.depth", "64"}, {"out.overflow", signal_overflow},
+                                                {"wait_for_subscribers_s", "10"}}));
+  g.nodes.push_back(node("ingest", "ingest", {{"source", pr.source}, {"out", "raw"}, {"out.transport", t},
+                                              {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", pr.pace}}));
   return g;
 }
 
@@ -123,14 +174,23 @@ std::map<std::pair<std::int64_t, std::int64_t>, Served> read_predictions(const s
   return out;
 }
 
-// Served against static on the same windows, per served version: what each swap changed.
+// Served against static on the same windows, per session (a day) and served version: what each
+// swap changed.
 void print_comparison(const std::string& dir) {
   const auto served = read_predictions(dir + "/served/predictions.npy");
   const auto fixed = read_predictions(dir + "/static/predictions.npy");
   struct Row {
     std::uint64_t windows = 0, labelled = 0, served_right = 0, static_right = 0;
+    void add(const Served& s, const Served& f) {
+      ++windows;
+      if (s.label < 0) return;
+      ++labelled;
+      served_right += s.decision == s.label;
+      static_right += f.decision == s.label;
+    }
   };
-  std::map<std::int64_t, Row> rows;
+  std::map<std::int64_t, std::map<std::int64_t, Row>> by_session;  // session -> version -> row
+  std::map<std::int64_t, Row> session_total;
   Row all;
   std::uint64_t unmatched = 0;
   for (const auto& [key, s] : served) {
@@ -139,22 +199,23 @@ void print_comparison(const std::string& dir) {
       ++unmatched;
       continue;
     }
-    for (Row* r : {&rows[s.version], &all}) {
-      ++r->windows;
-      if (s.label < 0) continue;
-      ++r->labelled;
-      r->served_right += s.decision == s.label;
-      r->static_right += f->second.decision == s.label;
-    }
+    by_session[key.first][s.version].add(s, f->second);
+    session_total[key.first].add(s, f->second);
+    all.add(s, f->second);
   }
   auto pct = [](std::uint64_t n, std::uint64_t d) { return d ? 100.0 * static_cast<double>(n) / static_cast<double>(d) : 0.0; };
   fmt::print("\nself-calibration: served model against the start model on the same windows (ground truth from the stream)\n");
-  fmt::print("  {:<14} {:>8} {:>10} {:>10} {:>8}\n", "served by", "windows", "served %", "static %", "delta");
+  fmt::print("  {:<22} {:>8} {:>10} {:>10} {:>8}\n", "served by", "windows", "served %", "static %", "delta");
   auto line = [&](const std::string& name, const Row& r) {
     const double a = pct(r.served_right, r.labelled), b = pct(r.static_right, r.labelled);
-    fmt::print("  {:<14} {:>8} {:>10.2f} {:>10.2f} {:>+8.2f}\n", name, r.windows, a, b, a - b);
+    fmt::print("  {:<22} {:>8} {:>10.2f} {:>10.2f} {:>+8.2f}\n", name, r.windows, a, b, a - b);
   };
-  for (const auto& [v, r] : rows) line(fmt::format("v{}{}", v, v == 1 ? " (start)" : ""), r);
+  const bool sessions = by_session.size() > 1;
+  for (const auto& [session, versions] : by_session) {
+    for (const auto& [v, r] : versions)
+      line(fmt::format("{}v{}{}", sessions ? fmt::format("session {} ", session) : "", v, v == 1 ? " (start)" : ""), r);
+    if (sessions) line(fmt::format("session {}", session), session_total[session]);
+  }
   line("all", all);
   if (unmatched > 0 || served.size() != fixed.size())
     fmt::print("  {} served windows without a static twin ({} served, {} static): a window was lost on one branch\n",
@@ -168,18 +229,22 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 int run_demo(const DemoOptions& o) {
   if (o.transport != "iox" && o.transport != "dds")
     throw Error(Exit::usage, "--transport {} is not one of iox, dds", o.transport);
-  if (o.epochs < 1) throw Error(Exit::usage, "--epochs {} must be at least 1", o.epochs);
+  if (o.epochs < 0) throw Error(Exit::usage, "--epochs {} must be at least 1", o.epochs);
+  const Profile pr = profile_of(o);
   const std::string dir = make_work_dir(o.work_dir, "myoflow-demo");
   const std::string bin = executable_dir();
   // Calibration: a TSD DNN on the labelled session, and the same windows as adapt's source side.
+  auto command = [&](std::vector<std::string> argv) {
+    argv.insert(argv.begin(), bin + "/myoflow");
+    argv.insert(argv.end(), pr.train_args.begin(), pr.train_args.end());
+    return argv;
+  };
   std::vector<std::pair<std::string, std::vector<std::string>>> steps = {
-      {"calibrate-train",
-       {bin + "/myoflow", "train", "--source", o.train_source, "--features", "tsd", "--arch", "tsd-dnn", "--out",
-        dir + "/start.myom"}}};
+      {"calibrate-train", command({"train", "--source", pr.train_source, "--features", "tsd", "--arch", "tsd-dnn",
+                                   "--out", dir + "/start.myom"})}};
   if (o.method != "off")
-    steps.push_back({"calibrate-extract",
-                     {bin + "/myoflow", "extract", "--source", o.train_source, "--features", "tsd", "--out",
-                      dir + "/source"}});
+    steps.push_back({"calibrate-extract", command({"extract", "--source", pr.train_source, "--features", "tsd",
+                                                   "--out", dir + "/source"})});
   for (const auto& [name, argv] : steps) {
     ChildProcess::Options po;
     po.stdout_path = dir + "/" + name + ".out";
@@ -191,7 +256,7 @@ int run_demo(const DemoOptions& o) {
     const std::string out = read_file(po.stdout_path);
     log::info("{}", name == "calibrate-train" ? out.substr(out.rfind('\n', out.size() - 2) + 1) : first_line(out));
   }
-  const auto g = demo_graph(o, dir);
+  const auto g = demo_graph(o, pr, dir);
   pipeline::LaunchOptions lo;
   lo.bin_dir = bin;
   lo.work_dir = dir;

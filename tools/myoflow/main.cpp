@@ -26,19 +26,23 @@ int main(int argc, char** argv) {
       "demo", "calibrate a TSD DNN on the bundled recording's train block, stream its test block unlabelled through "
               "ingest -> filter -> features -> infer -> relabel -> adapt with live model swaps, print served vs static "
               "accuracy and latency");
-  demo_cmd->add_option("--train-source", demo.train_source, "labelled data the start model is trained on")
-      ->capture_default_str();
-  demo_cmd->add_option("--source", demo.source, "source URI of the ingest stage (the unlabelled session)")
-      ->capture_default_str();
+  demo_cmd->add_flag("--cross-day", demo.cross_day,
+                     "across days: the bundled Kanoga subject, day 1 labelled, days 2 and 3 (other armband placements) "
+                     "unlabelled");
+  demo_cmd->add_option("--train-source", demo.train_source,
+                       "labelled data the start model is trained on (default: bundled:?split=train, or Kanoga day 1)");
+  demo_cmd->add_option("--source", demo.source,
+                       "source URI of the ingest stage, the unlabelled session(s) (default: bundled:?split=test, or "
+                       "Kanoga days 2 and 3)");
   demo_cmd->add_option("--method", demo.method, "adaptation method: scadann, dann, mv, adabn, or off (the start model serves throughout)")
       ->capture_default_str();
-  demo_cmd->add_option("--policy", demo.policy, "when adapt adapts: every:<s of data>, session, end, command")
-      ->capture_default_str();
-  demo_cmd->add_option("--epochs", demo.epochs, "epochs per training phase of an adaptation")->capture_default_str();
+  demo_cmd->add_option("--policy", demo.policy,
+                       "when adapt adapts: every:<s of data>, session, end, command (default: every:60, or session)");
+  demo_cmd->add_option("--epochs", demo.epochs, "epochs per training phase of an adaptation (default: 5, or 30)");
   demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
       ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
-  demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor>")->capture_default_str();
+  demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor> (default: x10, or x4)");
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
 
   auto* roudi_cmd = app.add_subcommand("roudi-config", "print the RouDi TOML with pools sized from the schemas");

@@ -26,6 +26,7 @@ struct LaunchOptions {
   std::string bin_dir;    // where myoflow-<stage> live
   std::string work_dir;   // logs: <node>.log (stderr) and <node>.out (stdout)
   double timeout_s = 0;   // stop the graph after this long; 0 = no limit
+  double optional_grace_s = 120;  // once the required nodes have ended, how long the others may run on
   bool quiet = false;     // no per-node status lines, no live view
   bool json = false;      // the live view as one JSON object per node per period on stdout
   double status_period_s = 0;  // live view period; 0 = 1 s on a terminal, 5 s otherwise

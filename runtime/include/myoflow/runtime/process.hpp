@@ -18,6 +18,7 @@ class ChildProcess {
     std::vector<std::pair<std::string, std::string>> env;  // added to (or replacing in) ours
     std::string stdout_path;  // "" inherits ours
     std::string stderr_path;  // "" inherits ours
+    bool append = false;      // add to the files instead of emptying them (a respawn keeps the log of its death)
     bool ready_pipe = false;  // child gets MYOFLOW_READY_FD=3, the write end of a pipe (Node::ready)
   };
   /// Starts argv[0] (a path, or a name looked up in PATH). Throws Error if it cannot start.
