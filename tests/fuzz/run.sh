@@ -37,7 +37,8 @@ for t in "${targets[@]}"; do
   # trusted before it was checked against the bytes there are).
   # Sanitizer findings abort so that libFuzzer keeps the input.
   echo "fuzz: $t for ${seconds} s"
-  if ! ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  # MYOFLOW_LOG=error: the store's warnings on every torn input would fill the log.
+  if ! MYOFLOW_LOG=error ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       "$build/fuzz/fuzz-$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
       -artifact_prefix="$work/$t/" -close_fd_mask=1 "$work/$t" "$here/corpus/$t" \
       >"$work/$t.log" 2>&1; then
