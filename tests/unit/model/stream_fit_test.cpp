@@ -8,7 +8,7 @@ using namespace myoflow::model;
 
 TEST_SUITE("model.stream_fit") {
 
-TEST_CASE("150 ms windows at 1000 Hz fit a model made for 1000 Hz and 150 ms; 2000 Hz or 300 samples do not") {
+TEST_CASE("150 ms windows at 1000 Hz fit a model made for 1000 Hz and 150 ms, 2000 Hz or 300 samples do not") {
   ModelMeta m;
   m.sample_rate_hz = 1000.0;
   m.window_ms = 150.0;
