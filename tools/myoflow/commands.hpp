@@ -172,6 +172,7 @@ struct EvaluateOptions {
   int max_epochs = 0;
   bool quick = false;  // one participant, few cycles/days, 3 epochs: seconds, for CI
   bool lists_given = false;  // --participants/--subjects/--days given: --quick keeps them (else it takes the first)
+  bool participants_given = false;  // longterm3dc: --participants given (else every folder found)
   int jobs = 2;        // participants run in parallel on this many threads (same results)
   std::string paper_dir;  // the paper's tables; "": the repository's tools/myoflow/paper
   std::string out_dir = "results/evaluate";

@@ -53,6 +53,7 @@ std::vector<std::int32_t> run_method(const std::string& m, model::Network& net, 
     adapt::MvConfig c;
     c.fit = f;
     c.fit.validation_fraction = 0.2;
+    if (in.per_recording) c.scope = adapt::Scope::recording;
     adapt::mv(net, *in.source, *in.target, c, &pseudo);
   } else if (m == "scadann" || m == "scadann-reference" || m.rfind("scadann-short", 0) == 0) {
     adapt::ScadannConfig c;
@@ -61,6 +62,10 @@ std::vector<std::int32_t> run_method(const std::string& m, model::Network& net, 
     c.fit = fit(adapt::fit_config(in.batch, 0.2));
     // Lengths for 1.5 s gestures: 0.5 s buffer, 1 s longest kept instability, 0.25 s look-back
     // (or none: streams that switch motion abruptly have no reaction delay to look back over).
+    if (in.per_recording) {
+      c.scope = adapt::Scope::recording;
+      c.heuristic = relabel::StabilityConfig{};  // no look-back
+    }
     if (m.rfind("scadann-short", 0) == 0)
       c.heuristic = relabel::stability_config_from_seconds(0.5, 1.0, 0.25, 0.05, 0.65, m == "scadann-short");
     const std::vector<adapt::Dataset> no_replay;

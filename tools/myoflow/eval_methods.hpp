@@ -27,6 +27,9 @@ struct MethodInputs {
   std::size_t batch = 64;
   std::uint64_t seed = 1;
   int max_epochs = 0;                               // 0: the method's own limit
+  // mv, scadann: pseudo-label the session as one sequence (look-back on), or every recording on
+  // its own with no look-back (the reference's training-session protocol).
+  bool per_recording = false;
 };
 
 /// Runs method `name` on `net`; returns the pseudo-labels it made (class index per target

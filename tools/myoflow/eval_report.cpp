@@ -137,7 +137,8 @@ void Report::comparison(const std::string& title, const std::vector<MethodScores
     rows.emplace_back(m.name, cells);
   }
   text_table(fmt::format("{} — {} blocks", title, blocks), columns, rows);
-  if (with_paper) {
+  if (with_paper && !paper_noted) {
+    paper_noted = true;
     const std::string note = fmt::format("\nPaper columns: {}\n", paper.source);
     fmt::print("{}", note);
     markdown += note;

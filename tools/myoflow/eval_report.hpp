@@ -36,6 +36,7 @@ struct MethodScores {
 
 struct Report {
   std::string markdown, csv = "table,row,column,value\n";
+  bool paper_noted = false;  // the paper's source is printed under the first table that quotes it
   /// Accuracies (0..1) printed as percent; a negative value prints as "–".
   void table(const std::string& title, const std::vector<std::string>& columns,
              const std::vector<std::pair<std::string, std::vector<double>>>& rows);

@@ -31,6 +31,7 @@
 #include "data.hpp"
 #include "eval_jobs.hpp"
 #include "eval_methods.hpp"
+#include "eval_protocols.hpp"
 #include "eval_report.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/threads.hpp"
@@ -331,7 +332,8 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
 }  // namespace
 
 const std::vector<std::string>& protocol_names() {
-  static const std::vector<std::string> names = {"3dc-within", "kanoga-crossday"};
+  static const std::vector<std::string> names = {"3dc-within", "kanoga-crossday", "longterm3dc-offline",
+                                                 "longterm3dc-dynamic"};
   return names;
 }
 
@@ -346,6 +348,8 @@ int run_evaluate(const EvaluateOptions& given) {
   model::set_threads(o.jobs >= 2 ? 1 : 2);
   if (o.protocol == "3dc-within") return run_3dc_within(o);
   if (o.protocol == "kanoga-crossday") return run_kanoga_crossday(o);
+  if (o.protocol == "longterm3dc-offline") return run_longterm3dc_offline(o);
+  if (o.protocol == "longterm3dc-dynamic") return run_longterm3dc_dynamic(o);
   throw Error(Exit::usage, "protocol {} is not one of {}", o.protocol, fmt::join(protocol_names(), ", "));
 }
 

@@ -213,9 +213,10 @@ int main(int argc, char** argv) {
   const auto add_eval = [&ev](CLI::App* c) {
     c->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset); 3dc-within also "
                                      "takes `bundled` (or a .myob bundle)")->required();
-    c->add_option("--participants", ev.participants, "3dc-within: participants")->delimiter(',')->capture_default_str();
+    c->add_option("--participants", ev.participants, "3dc-within, longterm3dc-*: participants (longterm3dc: default "
+                                                     "every folder but 10 and 11)")->delimiter(',')->capture_default_str();
     c->add_option("--archs", ev.archs, "3dc-within: convnet, tsd-dnn, lda-td, lda-ninapro, lda-sampen, lda-lsf9, "
-                                       "lda-tdpsd, lda-tsd (default all)")->delimiter(',');
+                                       "lda-tdpsd, lda-tsd; longterm3dc-*: convnet, tsd-dnn (default all)")->delimiter(',');
     c->add_option("--subjects", ev.subjects, "kanoga-crossday: subjects")->delimiter(',')->capture_default_str();
     c->add_option("--days", ev.days, "kanoga-crossday: days to adapt to")->delimiter(',')->capture_default_str();
     c->add_option("--methods", ev.methods, "calibration methods (default all)")->delimiter(',');
@@ -228,12 +229,14 @@ int main(int argc, char** argv) {
     c->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
   };
   auto* eval_cmd = app.add_subcommand(
-      "eval", "run a protocol of the paper offline (3dc-within, kanoga-crossday): per participant and session "
+      "eval", "run an evaluation protocol offline (3dc-within, kanoga-crossday, longterm3dc-offline, longterm3dc-dynamic): "
+              "per participant and session "
               "accuracy, Friedman ranks, Holm p, Cohen's dz, the paper's figures beside ours; Markdown and CSV");
-  eval_cmd->add_option("protocol", ev.protocol, "3dc-within or kanoga-crossday")->required();
+  eval_cmd->add_option("protocol", ev.protocol, "3dc-within, kanoga-crossday, longterm3dc-offline or longterm3dc-dynamic")
+      ->required();
   add_eval(eval_cmd);
   auto* evaluate_cmd = app.add_subcommand("evaluate", "the same as `eval <protocol>`, with --protocol");
-  evaluate_cmd->add_option("--protocol", ev.protocol, "3dc-within or kanoga-crossday")->capture_default_str();
+  evaluate_cmd->add_option("--protocol", ev.protocol, "as eval's protocol")->capture_default_str();
   add_eval(evaluate_cmd);
 
   auto* graph = app.add_subcommand("graph", "graph files: check them, draw them");
@@ -300,6 +303,7 @@ int main(int argc, char** argv) {
     if (eval_cmd->parsed() || evaluate_cmd->parsed()) {
       const CLI::App* c = eval_cmd->parsed() ? eval_cmd : evaluate_cmd;
       ev.lists_given = c->count("--participants") + c->count("--subjects") + c->count("--days") > 0;
+      ev.participants_given = c->count("--participants") > 0;
       return tool::run_evaluate(ev);
     }
     if (relabel_cmd->parsed()) return tool::run_relabel(rl);

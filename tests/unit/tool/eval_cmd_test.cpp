@@ -74,6 +74,46 @@ void write_two_participant_tree(const fs::path& root) {
   fs::create_directory_symlink(root / "Participant1", root / "Participant2");
 }
 
+/// A tree in the Long-term 3DC layout made of real EMG: Participant1's Training0 is the bundled
+/// train block and Training1 its test block (the first second of every file); Evaluation<E> is
+/// one cycle of the test block played as one continuous recording (the first second of each
+/// gesture, prompted at its start), sample i at 10:00:00 + i ms.
+void write_longterm_tree(const fs::path& root) {
+  const fs::path p = root / "Participant1";
+  const std::size_t keep = 1000;
+  for (int t = 0; t < 2; ++t) {
+    const fs::path dir = p / fmt::format("Training{}", t) / "EMG";
+    fs::create_directories(dir);
+    auto src = myoflow::ingest::open_source(t == 0 ? "bundled:?split=train" : "bundled:?split=test");
+    while (auto rec = src->next()) {
+      std::ofstream f(dir / fmt::format("3dc_EMG_gesture_{}_{}.txt", rec->recording_id % 1000 / 100, rec->recording_id % 100));
+      for (std::size_t s = 0; s < std::min(keep, rec->n_samples()); ++s)
+        for (std::uint32_t c = 0; c < rec->n_channels; ++c)
+          f << fmt::format("{:.0f}{}", rec->at(s, c), c + 1 < rec->n_channels ? "," : "\n");
+    }
+  }
+  const auto iso = [](std::size_t ms) {
+    return fmt::format("2019-05-01 10:{:02}:{:02}.{:03}", ms / 60000, ms / 1000 % 60, ms % 1000);
+  };
+  for (int e = 0; e < 4; ++e) {
+    const fs::path dir = p / fmt::format("Evaluation{}", e);
+    fs::create_directories(dir);
+    std::ofstream emg(dir / "3dc_EMG_gesture.txt"), ts(dir / "3dc_EMG_Timestamp_gesture.txt"),
+        prompts(dir / "timestamps.txt"), asked(dir / "gesture_asked.txt");
+    auto src = myoflow::ingest::open_source(fmt::format("bundled:?split=test&cycles={}", e));
+    std::size_t n = 0;
+    while (auto rec = src->next()) {
+      prompts << iso(n) << "\n";
+      asked << rec->recording_id % 100 << ".0\n";
+      for (std::size_t s = 0; s < std::min(keep, rec->n_samples()); ++s, ++n) {
+        for (std::uint32_t c = 0; c < rec->n_channels; ++c)
+          emg << fmt::format("{:.0f}{}", rec->at(s, c), c + 1 < rec->n_channels ? "," : "\n");
+        ts << iso(n) << "\n";
+      }
+    }
+  }
+}
+
 }  // namespace
 
 TEST_CASE("myoflow eval 3dc-within --quick on the bundled recording writes both tables with the paper's column") {
@@ -130,4 +170,40 @@ TEST_CASE("myoflow evaluate --protocol is the same command as myoflow eval, and 
   CHECK(run_tool("eval no-such-protocol --data bundled", t.path) == 64);
   CHECK(slurp(t.path / "stderr").find("3dc-within, kanoga-crossday") != std::string::npos);
   CHECK(run_tool("eval 3dc-within --data bundled --archs nothing", t.path) == 64);
+}
+
+TEST_CASE("myoflow eval longterm3dc-offline --quick runs end to end on a Long-term 3DC tree and lays out the paper's tables") {
+  TempDir t("eval-lt-offline");
+  write_longterm_tree(t.path / "lt");
+  REQUIRE(run_tool(fmt::format("eval longterm3dc-offline --data '{}' --quick --methods none,adabn,mv,scadann --out '{}'",
+                               (t.path / "lt").string(), (t.path / "out").string()),
+                   t.path) == 0);
+  const std::string md = slurp(t.path / "out" / "longterm3dc-offline.md");
+  for (const char* g : {"11", "7"})
+    for (const char* n : {"Spectrogram ConvNet", "TSD DNN"})
+      for (int s : {0, 1})
+        CHECK(md.find(fmt::format("longterm3dc-offline: {} gestures, {}, session {} (%) — 1 blocks", g, n, s)) !=
+              std::string::npos);
+  CHECK(md.find("| scadann | ") != std::string::npos);
+  CHECK(md.find("paper mean") != std::string::npos);
+  CHECK(md.find("| 75.50 | 25.41 | 2.48 | 0 (0.00305) | 0.52 |") != std::string::npos);  // 7 gestures, ConvNet, session 1
+  CHECK(slurp(t.path / "out" / "longterm3dc-offline.csv").find(",scadann,") != std::string::npos);
+}
+
+TEST_CASE("myoflow eval longterm3dc-dynamic --quick runs end to end on a Long-term 3DC tree and lays out the paper's tables") {
+  TempDir t("eval-lt-dynamic");
+  write_longterm_tree(t.path / "lt");
+  REQUIRE(run_tool(fmt::format("eval longterm3dc-dynamic --data '{}' --quick --archs tsd-dnn "
+                               "--methods none,adabn,scadann,recalibration,recalibration-scadann --out '{}'",
+                               (t.path / "lt").string(), (t.path / "out").string()),
+                   t.path) == 0);
+  const std::string md = slurp(t.path / "out" / "longterm3dc-dynamic.md");
+  for (int d : {0, 1}) {
+    CHECK(md.find(fmt::format("TSD DNN, session {}, adapted on its Training Recording", d)) != std::string::npos);
+    CHECK(md.find(fmt::format("TSD DNN, session {}, adapted on the first Evaluation Recording", d)) != std::string::npos);
+  }
+  CHECK(md.find("TSD DNN, session 1, recalibrated on its Training Recording, with SCADANN on the first Evaluation "
+                "Recording") != std::string::npos);
+  CHECK(md.find("| recalibration-scadann | ") != std::string::npos);
+  CHECK(md.find("| 58.34 | 11.82 | – | 0 (0.00014) | 1.25 |") != std::string::npos);  // the paper's TSD recal. SCADANN, session 1
 }

@@ -1,0 +1,21 @@
+#pragma once
+// The Long-term 3DC protocols of `myoflow eval` (eval_longterm.cpp); the others are in
+// evaluate_cmd.cpp, which dispatches.
+
+#include "commands.hpp"
+
+namespace myoflow::tool {
+
+/// The paper's offline tables: per participant, train on Training0 (cycles 0 and 2; cycle 1 is
+/// the maximal-effort cycle the authors leave out), test every training session on cycle 3;
+/// sessions 1.. are adapted to from their cycles 0 and 2 without labels, each method starting
+/// from the session-0 model; ConvNet and TSD DNN, 11 and 7 gestures.
+int run_longterm3dc_offline(const EvaluateOptions& o);
+
+/// The paper's dynamic tables (11 gestures): per participant and day d, test on Evaluation2d+1;
+/// adapt without labels either on Training<d> (cycles 0, 2, 3) or on Evaluation2d, from the
+/// Training0 model; and recalibration (trained on Training<d>) with and without SCADANN on
+/// Evaluation2d.
+int run_longterm3dc_dynamic(const EvaluateOptions& o);
+
+}  // namespace myoflow::tool
