@@ -5,5 +5,6 @@ target_link_libraries(myoflow PRIVATE myoflow::runtime myoflow::ingest myoflow::
                       myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::sink myoflow::record CLI11::CLI11 ZLIB::ZLIB)
 # MYOFLOW_PAPER_DIR: the paper's table values that `myoflow eval` prints beside its own.
 target_compile_definitions(myoflow PRIVATE MYOFLOW_VERSION="${PROJECT_VERSION}"
-                           MYOFLOW_PAPER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/paper")
+                           MYOFLOW_PAPER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/paper"
+                           MYOFLOW_BUNDLED_KANOGA="${PROJECT_SOURCE_DIR}/data/bundled/kanoga")
 myoflow_warnings(myoflow)

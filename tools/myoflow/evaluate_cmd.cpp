@@ -262,6 +262,11 @@ SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::st
 
 int run_kanoga_crossday(const EvaluateOptions& o) {
   const std::vector<std::string> methods = o.methods.empty() ? method_names() : o.methods;
+  if (o.data == "bundled") {  // the repository's Kanoga subject (days 1-3)
+    EvaluateOptions b = o;
+    b.data = MYOFLOW_BUNDLED_KANOGA;
+    return run_kanoga_crossday(b);
+  }
   for (const auto& m : methods)
     if (std::find(method_names().begin(), method_names().end(), m) == method_names().end())
       throw Error(Exit::usage, "--methods: {} is not one of {}", m, fmt::join(method_names(), ", "));

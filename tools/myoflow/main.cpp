@@ -211,8 +211,9 @@ int main(int argc, char** argv) {
 
   tool::EvaluateOptions ev;
   const auto add_eval = [&ev](CLI::App* c) {
-    c->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset); 3dc-within also "
-                                     "takes `bundled` (or a .myob bundle)")->required();
+    c->add_option("--data", ev.data, "the dataset's root folder (e.g. ../shared/data/3dc-dataset), or `bundled`: "
+                                     "the repository's 3DC Participant1 (3dc-within; or a .myob) or Kanoga subject "
+                                     "(kanoga-crossday)")->required();
     c->add_option("--participants", ev.participants, "3dc-within, longterm3dc-*: participants (longterm3dc: default "
                                                      "every folder but 10 and 11)")->delimiter(',')->capture_default_str();
     c->add_option("--archs", ev.archs, "3dc-within: convnet, tsd-dnn, lda-td, lda-ninapro, lda-sampen, lda-lsf9, "

@@ -172,6 +172,18 @@ TEST_CASE("myoflow evaluate --protocol is the same command as myoflow eval, and 
   CHECK(run_tool("eval 3dc-within --data bundled --archs nothing", t.path) == 64);
 }
 
+TEST_CASE("myoflow eval kanoga-crossday --quick runs on the bundled Kanoga subject with every method and the statistics") {
+  TempDir t("eval-kanoga");
+  REQUIRE(run_tool(fmt::format("eval kanoga-crossday --data bundled --quick --out '{}'", (t.path / "out").string()), t.path) == 0);
+  const std::string md = slurp(t.path / "out" / "kanoga-crossday.md");
+  CHECK(md.find("| | all days | placement as day 1 | other placement |") != std::string::npos);
+  CHECK(md.find("| | d2 | d3 | mean |") != std::string::npos);
+  CHECK(md.find("against no calibration — 2 blocks") != std::string::npos);
+  for (const char* m : {"none", "recalibration", "adabn", "dann", "vada", "dirt-t", "mv", "scadann"})
+    CHECK(md.find(fmt::format("| {} | ", m)) != std::string::npos);
+  CHECK(slurp(t.path / "out" / "kanoga-crossday.csv").find("per block,scadann,1,") != std::string::npos);
+}
+
 TEST_CASE("myoflow eval longterm3dc-offline --quick runs end to end on a Long-term 3DC tree and lays out the paper's tables") {
   TempDir t("eval-lt-offline");
   write_longterm_tree(t.path / "lt");
