@@ -63,7 +63,9 @@ if(MYOFLOW_SANITIZE)
   endif()
   # GCC 12's -Wmaybe-uninitialized misfires inside libstdc++ (std::regex, std::function) under ASan's
   # instrumentation; the Release build keeps the warning as an error.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+  # -O1 -g1 (after the build type's -O3: the last -O counts): line tables for the reports, and a
+  # build that takes half as long as -O3 -g.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1 -g1
                       $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=address,undefined)
 endif()

@@ -131,8 +131,10 @@ void Report::comparison(const std::string& title, const std::vector<MethodScores
     if (with_paper) {
       const PaperRow* r = paper.find(paper_group, m.paper_key);
       const auto cell = [](const std::string& s) { return s.empty() ? std::string("–") : s; };
-      for (const std::string* s : {&r->mean, &r->std, &r->rank, &r->h0, &r->dz})
-        cells.push_back(r == nullptr ? "–" : cell(*s));
+      if (r == nullptr)  // the paper has no such row: dashes, never a read through a null row
+        cells.insert(cells.end(), 5, "–");
+      else
+        for (const std::string* s : {&r->mean, &r->std, &r->rank, &r->h0, &r->dz}) cells.push_back(cell(*s));
     }
     rows.emplace_back(m.name, cells);
   }
