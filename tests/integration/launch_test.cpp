@@ -9,6 +9,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -321,12 +322,18 @@ TEST_CASE("on a terminal myoflow launch redraws its live view in place, one line
                                o);
   std::string screen;
   std::optional<int> code;
-  for (int i = 0; i < 2400 && !code; ++i) {  // up to 120 s; drain the master so the launcher never blocks on it
+  // Up to 120 s by the clock; drain the master so the launcher never blocks on it. poll returns at
+  // once with POLLHUP while nobody holds the slave open (before the launcher has opened it), so a
+  // count of polls is no clock: sleep then instead.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!code && std::chrono::steady_clock::now() < until) {
     pollfd pfd{master, POLLIN, 0};
     if (poll(&pfd, 1, 50) > 0 && (pfd.revents & POLLIN) != 0) {
       char buf[4096];
       const ssize_t n = ::read(master, buf, sizeof buf);
       if (n > 0) screen.append(buf, static_cast<std::size_t>(n));
+    } else if ((pfd.revents & POLLHUP) != 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     code = p.wait(0);
   }
