@@ -149,7 +149,8 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
   // The killed adapt was respawned and resumed from its store (with the windows it had kept).
   CHECK(read_file(o.stderr_path).find("adapt exited with 137: respawn") != std::string::npos);
   CHECK(adapt_log.find(", resumed") != std::string::npos);
-  CHECK(std::stoul(find(adapt_log, R"(records \((\d+) windows)")) >= 1200);
+  // adapt.log holds both runs (a respawn appends): the resumed run's line is the one to read.
+  CHECK(std::stoul(find(adapt_log, R"(records \((\d+) windows[^\n]*, resumed)")) >= 1200);
   CHECK(adapt_log.find("went by while this stage was down") != std::string::npos);
   // The guard refused the broken candidate and kept it with its reason; an accepted one was published.
   std::size_t reasons = 0;
