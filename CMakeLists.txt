@@ -63,9 +63,9 @@ if(MYOFLOW_SANITIZE)
   endif()
   # GCC 12's -Wmaybe-uninitialized misfires inside libstdc++ (std::regex, std::function) under ASan's
   # instrumentation; the Release build keeps the warning as an error.
-  # -O1 -g1 (after the build type's -O3: the last -O counts): line tables for the reports, and a
-  # build that takes half as long as -O3 -g.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1 -g1
+  # -g1: line tables are enough for the reports. (The build type's -O3 stays: at -O1 GCC 12 also
+  # misreads the allocation-counter test's replaced operator new/delete as mismatched.)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1
                       $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=address,undefined)
 endif()
