@@ -18,28 +18,26 @@
 
 namespace myoflow::runtime {
 
-bool roudi_running() noexcept {
-  // RouDi binds a datagram socket at /tmp/roudi; connecting is refused when nobody is bound.
+namespace {
+
+// Connects a datagram socket to /tmp/roudi, which RouDi binds: 0 if it answers, else the errno
+// (ECONNREFUSED/ENOENT: nobody bound; EACCES: RouDi runs under a group this user is not in).
+int probe_roudi() noexcept {
   const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return false;
+  if (fd < 0) return errno;
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::strncpy(addr.sun_path, "/tmp/roudi", sizeof addr.sun_path - 1);
-  const bool up = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+  const int result = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0 ? 0 : errno;
   close(fd);
-  return up;
+  return result;
 }
 
-bool roudi_denied() noexcept {
-  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return false;
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, "/tmp/roudi", sizeof addr.sun_path - 1);
-  const bool denied = connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 && errno == EACCES;
-  close(fd);
-  return denied;
-}
+}  // namespace
+
+bool roudi_running() noexcept { return probe_roudi() == 0; }
+
+bool roudi_denied() noexcept { return probe_roudi() == EACCES; }
 
 std::uint64_t roudi_identity() noexcept {
   struct stat st {};
