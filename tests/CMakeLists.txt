@@ -64,8 +64,20 @@ set_tests_properties("plugin: the example plug-in builds against the installed p
 
 # doctest names become ctest names and filters: a ';' or '[' in one silently runs no test.
 add_test(NAME "lint: no test name holds a character that breaks ctest"
-         COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration ${CMAKE_CURRENT_SOURCE_DIR}/fault")
+         COMMAND sh -c "! grep -rnE 'TEST_CASE\\(\"[^\"]*[][;]' ${CMAKE_CURRENT_SOURCE_DIR}/unit ${CMAKE_CURRENT_SOURCE_DIR}/integration ${CMAKE_CURRENT_SOURCE_DIR}/fault ${CMAKE_CURRENT_SOURCE_DIR}/bench")
 
 # The conformance harness a plug-in author uses, run on a built-in against the reference fixtures.
 add_test(NAME "tool: myoflow features check passes htd against the LibEMG fixture and fails a wrong set"
          COMMAND sh -c "$<TARGET_FILE:myoflow> features check --set htd --windows ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/filter/windows_filtered.npy --expected ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/features/libemg_HTD.npy --rtol 1e-9 && ! $<TARGET_FILE:myoflow> features check --set hjorth --option nothing=1 --windows ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/filter/windows_filtered.npy --expected ${CMAKE_CURRENT_SOURCE_DIR}/data/fixtures/features/libemg_HTD.npy 2>/dev/null")
+
+# Benchmark commands in their short modes (seconds), as CI runs them; built with the benchmarks.
+if(TARGET myoflow-bench-compute)
+  add_executable(myoflow_bench_tests main.cpp bench/bench_test.cpp)
+  target_link_libraries(myoflow_bench_tests PRIVATE doctest::doctest myoflow::runtime)
+  myoflow_warnings(myoflow_bench_tests)
+  add_dependencies(myoflow_bench_tests myoflow myoflow-bench-pingpong myoflow-bench-compute myoflow-bench-inference
+                   myoflow-bench-adapt)
+  set_target_properties(myoflow_bench_tests PROPERTIES CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
+  doctest_discover_tests(myoflow_bench_tests TEST_PREFIX "bench: "
+    PROPERTIES TIMEOUT 300 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

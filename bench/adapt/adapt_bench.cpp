@@ -5,13 +5,15 @@
 // for a fixed number of epochs. Same data, same batch sizes, same epoch counts on both sides.
 //
 //   build/bin/myoflow-bench-adapt --source <extract folder> --target <extract folder>
-//       [--epochs-dann 20] [--epochs-step3 20] [--archs tsd-dnn,convnet] [--threads 1,2] [--no-torch]
+//       [--epochs-dann 20] [--epochs-step3 20] [--archs tsd-dnn,convnet] [--threads 1,2] [--no-torch] [--csv FILE]
+// --csv writes every row (arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept) for `myoflow bench adapt`.
 //
 // The folders are `myoflow extract --features tsd,spectrogram` outputs (labels.npy of the source
 // is read; the target's labels are not).
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -37,6 +39,7 @@ struct Options {
   std::vector<std::string> archs = {"tsd-dnn", "convnet"};
   std::string threads = "1,2";
   bool torch = true;
+  std::string csv;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -107,14 +110,16 @@ int main(int argc, char** argv) {
     else if (a == "--archs") o.archs = split(next());
     else if (a == "--threads") o.threads = next();
     else if (a == "--no-torch") o.torch = false;
+    else if (a == "--csv") o.csv = next();
     else {
       fmt::print(stderr, "usage: {} --source DIR --target DIR [--epochs-dann N] [--epochs-step3 N] [--archs a,b] "
-                 "[--threads 1,2] [--no-torch]\n", argv[0]);
+                 "[--threads 1,2] [--no-torch] [--csv FILE]\n", argv[0]);
       return 64;
     }
   }
   try {
     if (o.source.empty() || o.target.empty()) throw Error(Exit::usage, "--source and --target are required");
+    std::string csv = "arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept\n";
     fmt::print("SCADANN, one session: DANN {} epochs (batch 128), heuristic with look-back, step 3 {} epochs (batch 64)\n",
                o.epochs_dann, o.epochs_step3);
     fmt::print("{:<9} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7}\n", "arch", "impl", "threads", "dann s", "relabel s",
@@ -132,6 +137,8 @@ int main(int argc, char** argv) {
         if (ours.total() == 0 || t.total() < ours.total()) ours = t;
         fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", arch, "myoflow", model::threads(),
                    t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept);
+        csv += fmt::format("{},myoflow,{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n", arch, model::threads(), t.dann_s, t.relabel_s,
+                           t.step3_s, t.total(), t.kept);
         std::fflush(stdout);
       }
       if (!o.torch) continue;
@@ -157,11 +164,20 @@ int main(int argc, char** argv) {
           return at == std::string::npos ? -1.0 : std::stod(line.substr(at + key.size() + 3));
         };
         if (num("total_s") < 0) continue;
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   PyTorch / best myoflow {:.2f}x\n", arch, "pytorch 1.13",
+        const auto text = [&](const std::string& key) {
+          auto at = line.find("\"" + key + "\":");
+          if (at == std::string::npos || (at = line.find('"', at + key.size() + 3)) == std::string::npos) return std::string("?");
+          return line.substr(at + 1, line.find('"', at + 1) - at - 1);
+        };
+        const std::string impl = "pytorch " + text("torch");
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   PyTorch / best myoflow {:.2f}x\n", arch, impl,
                    static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"),
                    static_cast<long>(num("kept")), num("total_s") / ours.total());
+        csv += fmt::format("{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n", arch, impl, static_cast<int>(num("threads")),
+                           num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"), static_cast<long>(num("kept")));
       }
     }
+    if (!o.csv.empty()) std::ofstream(o.csv) << csv;
   } catch (const Error& e) {
     fmt::print(stderr, "myoflow-bench-adapt: {}\n", e.what());
     return static_cast<int>(e.code());

@@ -2,10 +2,13 @@
 // DNN and an LDA on TSD, p50/p99/max per window, batched TSD DNN throughput — and, in the same
 // run, PyTorch on the same machine (bench/inference/torch_inference.py, batch 1, torch.no_grad,
 // one and two threads) with the ratios.
-//   build/bin/myoflow-bench-inference [--count 20000] [--torch-count 5000] [--no-torch]
+//   build/bin/myoflow-bench-inference [--count 20000] [--torch-count 5000] [--no-torch] [--csv FILE]
+// --csv writes every row (impl,model,threads,batch,count,p50_us,p99_us,max_us,windows_per_s,details)
+// for `myoflow bench inference`, which turns it into a results folder.
 
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <random>
 #include <sstream>
@@ -54,13 +57,15 @@ std::vector<float> noise(std::size_t n, std::uint64_t seed) {
 int main(int argc, char** argv) {
   std::size_t count = 20000, torch_count = 5000;
   bool torch = true;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--count" && i + 1 < argc) count = std::stoul(argv[++i]);
     else if (a == "--torch-count" && i + 1 < argc) torch_count = std::stoul(argv[++i]);
     else if (a == "--no-torch") torch = false;
+    else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
     else {
-      fmt::print(stderr, "usage: {} [--count N] [--torch-count N] [--no-torch]\n", argv[0]);
+      fmt::print(stderr, "usage: {} [--count N] [--torch-count N] [--no-torch] [--csv FILE]\n", argv[0]);
       return 64;
     }
   }
@@ -96,12 +101,24 @@ int main(int argc, char** argv) {
   dnn.predict(many.data(), batch_n, probs.data());
   const double batched_per_s = static_cast<double>(batch_n) / (static_cast<double>(runtime::now_ns() - b0) / 1e9);
 
+  std::string csv = "impl,model,threads,batch,count,p50_us,p99_us,max_us,windows_per_s,details\n";
+  for (const auto& [name, l] : ours)
+    csv += fmt::format("myoflow,{},1,1,{},{:.2f},{:.2f},{:.2f},{:.0f},\n", name, count, l.p50_us, l.p99_us, l.max_us,
+                       1e6 / l.p50_us);
+  csv += fmt::format("myoflow,tsd_dnn,1,256,{},,,,{:.0f},\n", batch_n, batched_per_s);
+  const auto write_csv = [&] {
+    if (!csv_path.empty()) std::ofstream(csv_path) << csv;
+  };
+
   fmt::print("myoflow, batch 1, eval mode, {} windows after 500 warm-up (µs per window):\n", count);
   fmt::print("  {:<10} {:>8} {:>8} {:>9}\n", "model", "p50", "p99", "max");
   for (const auto& [name, l] : ours) fmt::print("  {:<10} {:>8.1f} {:>8.1f} {:>9.1f}\n", name, l.p50_us, l.p99_us, l.max_us);
   fmt::print("  tsd_dnn batched (256 per call): {:.0f} windows/s\n", batched_per_s);
 
-  if (!torch) return 0;
+  if (!torch) {
+    write_csv();
+    return 0;
+  }
   runtime::ChildProcess::Options o;
   o.stdout_path = "/tmp/myoflow-bench-torch.out";
   // Debian's default libblas is the reference BLAS; give PyTorch OpenBLAS, for this process only.
@@ -111,6 +128,7 @@ int main(int argc, char** argv) {
   const auto code = p.wait(1800);
   if (!code || *code != 0) {
     fmt::print("PyTorch side did not run (is python3-torch installed?); see {}\n", o.stdout_path);
+    write_csv();
     return 0;
   }
   fmt::print("\nPyTorch ({}), batch 1, torch.no_grad, {} windows after 200 warm-up; ratio = PyTorch p50 / myoflow p50:\n",
@@ -126,6 +144,12 @@ int main(int argc, char** argv) {
     const double p50 = std::stod(kv["p50_ns"]) / 1e3, p99 = std::stod(kv["p99_ns"]) / 1e3;
     fmt::print("  {:<10} {:>8} {:>8.1f} {:>8.1f} {:>8.1f}x   torch {} blas {}\n", kv["net"], kv["threads"], p50, p99,
                p50 / ours[kv["net"]].p50_us, kv["torch"], kv["blas"]);
+    std::string blas = kv["blas"];  // a comma-separated list: a CSV field of its own
+    std::replace(blas.begin(), blas.end(), ',', ' ');
+    csv += fmt::format("pytorch {},{},{},1,{},{:.2f},{:.2f},{:.2f},{:.0f},blas {}\n", kv["torch"], kv["net"],
+                       kv["threads"], torch_count, p50, p99, kv.count("max_ns") ? std::stod(kv["max_ns"]) / 1e3 : 0.0,
+                       1e6 / p50, blas);
   }
+  write_csv();
   return 0;
 }

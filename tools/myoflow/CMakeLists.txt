@@ -6,5 +6,6 @@ target_link_libraries(myoflow PRIVATE myoflow::runtime myoflow::ingest myoflow::
 # MYOFLOW_PAPER_DIR: the paper's table values that `myoflow eval` prints beside its own.
 target_compile_definitions(myoflow PRIVATE MYOFLOW_VERSION="${PROJECT_VERSION}"
                            MYOFLOW_PAPER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/paper"
-                           MYOFLOW_BUNDLED_KANOGA="${PROJECT_SOURCE_DIR}/data/bundled/kanoga")
+                           MYOFLOW_BUNDLED_KANOGA="${PROJECT_SOURCE_DIR}/data/bundled/kanoga"
+                           MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow)

@@ -5,7 +5,6 @@
 
 #include "bench_latency.hpp"
 
-#include <sys/utsname.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -19,6 +18,7 @@
 #include <thread>
 
 #include "algorithmic_delay.hpp"
+#include "bench_report.hpp"
 #include "commands.hpp"
 #include "myoflow/ingest/source.hpp"
 #include "myoflow/pipeline/check.hpp"
@@ -32,22 +32,6 @@
 
 namespace myoflow::tool {
 using namespace runtime;
-
-std::string shell_join(int argc, const char* const* argv) {
-  std::string out;
-  for (int i = 0; i < argc; ++i) {
-    std::string w = argv[i];
-    const bool plain = !w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
-                                                         "-_./=:,+@%") == std::string::npos;
-    if (!plain) {
-      std::string q = "'";
-      for (const char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-      w = q + "'";
-    }
-    out += (i ? " " : "") + w;
-  }
-  return out;
-}
 
 namespace {
 
@@ -323,64 +307,6 @@ void summarise(Run& r, const std::string& sink_id, const std::string& sink_topic
     r.dropped_in_graph += s.dropped;
     if (s.node != sink_id) r.gaps_in_graph += s.gaps;
   }
-}
-
-std::string machine_summary(const std::string& work, const std::string& command, const std::string& graph_file,
-                            std::string& cpu_line) {
-  std::string out = "# The machine and the command behind these results\n\n";
-  out += "command: " + command + "\n";
-  char cwd[4096] = {};
-  if (getcwd(cwd, sizeof cwd - 1) != nullptr) out += std::string("working directory: ") + cwd + "\n";
-  std::time_t now = std::time(nullptr);
-  char date[64] = {};
-  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
-  out += std::string("date: ") + date + "\n";
-  utsname u{};
-  if (uname(&u) == 0)
-    out += fmt::format("uname: {} {} {} {} {}\n", u.sysname, u.nodename, u.release, u.version, u.machine);
-  {  // the commit of the checkout the graph file is in, if it is in one
-    const std::string dir = std::filesystem::absolute(graph_file).parent_path().string();
-    ChildProcess::Options po;
-    po.stdout_path = work + "/git.txt";
-    po.stderr_path = work + "/git.log";
-    try {
-      auto p = ChildProcess::spawn({"git", "-C", dir, "describe", "--always", "--dirty", "--abbrev=12"}, po);
-      if (const auto code = p.wait(10); code && *code == 0) out += "commit: " + read_file(po.stdout_path);
-    } catch (const Error&) {
-    }
-  }
-  std::ifstream mem("/proc/meminfo");
-  for (std::string line; std::getline(mem, line);)
-    if (line.rfind("MemTotal:", 0) == 0) out += "memory: " + line.substr(9).erase(0, line.substr(9).find_first_not_of(' ')) + "\n";
-  std::ifstream load("/proc/loadavg");
-  std::string la;
-  std::getline(load, la);
-  out += "load average at the end (1, 5, 15 min): " + la.substr(0, la.find(' ', la.find(' ', la.find(' ') + 1) + 1)) + "\n";
-  out += "\n## lscpu\n\n";
-  ChildProcess::Options po;
-  po.stdout_path = work + "/lscpu.txt";
-  po.stderr_path = work + "/lscpu.log";
-  try {
-    auto p = ChildProcess::spawn({"lscpu"}, po);
-    if (const auto code = p.wait(10); code && *code == 0) {
-      const std::string text = read_file(po.stdout_path);
-      out += text;
-      std::istringstream lines(text);
-      std::string model, cpus;
-      for (std::string line; std::getline(lines, line);) {
-        auto value = [&] { return line.substr(line.find(':') + 1).erase(0, line.substr(line.find(':') + 1).find_first_not_of(' ')); };
-        if (line.rfind("Model name:", 0) == 0) model = value();
-        if (line.rfind("CPU(s):", 0) == 0) cpus = value();
-      }
-      cpu_line = fmt::format("{}, {} CPUs", model.empty() ? "unknown CPU" : model, cpus.empty() ? "?" : cpus);
-    } else {
-      out += "(lscpu failed)\n";
-    }
-  } catch (const Error&) {
-    out += "(lscpu not found)\n";
-  }
-  if (cpu_line.empty()) cpu_line = fmt::format("{} CPUs", sysconf(_SC_NPROCESSORS_ONLN));
-  return out;
 }
 
 std::string svg_of(const std::string& title, const std::vector<const Run*>& runs) {

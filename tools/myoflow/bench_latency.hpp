@@ -37,7 +37,4 @@ struct BenchLatencyOptions {
 };
 int run_bench_latency(const BenchLatencyOptions& o);
 
-/// argv as one shell-quotable line ('...' around words that need it).
-std::string shell_join(int argc, const char* const* argv);
-
 }  // namespace myoflow::tool

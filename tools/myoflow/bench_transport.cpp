@@ -12,7 +12,9 @@
 #include <map>
 #include <sstream>
 
+#include "bench_report.hpp"
 #include "commands.hpp"
+#include "myoflow/sink/bar_svg.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -145,8 +147,19 @@ int run_bench_transport(const BenchTransportOptions& o) {
       md += fmt::format("- {}: {} -> {}: x{:.2f}\n", path, first->size, last->size,
                         us(last->r, "one_way_p50_ns") / us(first->r, "one_way_p50_ns"));
   }
+  std::string cpu_line;
+  std::ofstream(dir + "/machine.txt") << machine_summary(o.command_line, cpu_line);
+  md = fmt::format("Command: `{}`  \nMachine: {} (machine.txt)\n\n", o.command_line, cpu_line) + md;
+  md += "\nFiles: results.csv, results.md, latency.svg (one-way p50 and p99 per case), machine.txt; "
+        "<path>-<size>-ping.log and -pong.log, each process's log.\n";
+  std::vector<sink::BarRow> bars;
+  for (const auto& row : rows)
+    bars.push_back({row.path + ", " + row.size, {us(row.r, "one_way_p50_ns"), us(row.r, "one_way_p99_ns")}});
+  std::ofstream(dir + "/latency.svg")
+      << sink::bar_svg(fmt::format("One-way latency per transport and payload ({} messages each)", o.count),
+                       {"p50", "p99"}, bars);
   std::ofstream(dir + "/results.md") << md;
-  fmt::print("{}\nresults: {}/results.csv, {}/results.md\n", md, dir, dir);
+  fmt::print("{}\nresults: {}/results.csv, results.md, latency.svg, machine.txt\n", md, dir);
   return 0;
 }
 

@@ -36,6 +36,7 @@ struct BenchTransportOptions {
   std::string sizes = "2k,64k,1m";
   std::string paths = "iox,dds-shm,dds-udp";
   std::string out_dir = "results/transport";
+  std::string command_line;  // how this run was asked for, for machine.txt
 };
 int run_bench_transport(const BenchTransportOptions& o);
 

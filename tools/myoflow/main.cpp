@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 
 #include "bench_latency.hpp"
+#include "bench_micro.hpp"
+#include "bench_report.hpp"
 #include "commands.hpp"
 #include "record_cmd.hpp"
 #include "myoflow/pipeline/check.hpp"
@@ -58,7 +60,33 @@ int main(int argc, char** argv) {
   bt_cmd->add_option("--rate", bt.rate_hz, "messages per second at most")->capture_default_str();
   bt_cmd->add_option("--sizes", bt.sizes, "payload sizes: any of 2k,64k,1m")->capture_default_str();
   bt_cmd->add_option("--paths", bt.paths, "any of iox,dds-shm,dds-udp")->capture_default_str();
-  bt_cmd->add_option("--out", bt.out_dir, "folder for results.csv and results.md")->capture_default_str();
+  bt_cmd->add_option("--out", bt.out_dir, "results folder")->capture_default_str();
+  tool::BenchComputeOptions bc;
+  auto* bc_cmd = bench->add_subcommand("compute", "filter, windower and every feature set per call (Google Benchmark)");
+  bc_cmd->add_flag("--quick", bc.quick, "one 5-ms repetition per benchmark (seconds in all), as CI runs it");
+  bc_cmd->add_option("--repetitions", bc.repetitions, "repetitions; their median is reported")->capture_default_str();
+  bc_cmd->add_option("--min-time", bc.min_time_s, "seconds per repetition at least")->capture_default_str();
+  bc_cmd->add_option("--filter", bc.filter, "only the benchmarks this regex matches (e.g. tsd)");
+  bc_cmd->add_option("--out", bc.out_dir, "results folder")->capture_default_str();
+  tool::BenchInferenceOptions bi;
+  auto* bi_cmd = bench->add_subcommand("inference", "ConvNet, TSD DNN and LDA per window, beside PyTorch if installed");
+  bi_cmd->add_flag("--quick", bi.quick, "300 windows, no PyTorch, as CI runs it");
+  bi_cmd->add_option("--count", bi.count, "windows per network")->capture_default_str();
+  bi_cmd->add_option("--torch-count", bi.torch_count, "windows per network on the PyTorch side")->capture_default_str();
+  bi_cmd->add_flag("!--no-torch", bi.torch, "leave PyTorch out");
+  bi_cmd->add_option("--out", bi.out_dir, "results folder")->capture_default_str();
+  tool::BenchAdaptOptions ba;
+  auto* ba_cmd = bench->add_subcommand("adapt", "one SCADANN adaptation of one session, timed, beside PyTorch if installed");
+  ba_cmd->add_flag("--quick", ba.quick, "one epoch each, TSD DNN, one thread, no PyTorch, one cycle of each block");
+  ba_cmd->add_option("--source", ba.source, "labelled extract folder (myoflow extract); default: the bundled train block");
+  ba_cmd->add_option("--target", ba.target, "unlabelled extract folder; default: the bundled test block");
+  ba_cmd->add_option("--epochs-dann", ba.epochs_dann, "DANN epochs")->capture_default_str();
+  ba_cmd->add_option("--epochs-step3", ba.epochs_step3, "step-3 epochs")->capture_default_str();
+  ba_cmd->add_option("--archs", ba.archs, "networks: tsd-dnn, convnet")->capture_default_str();
+  ba_cmd->add_option("--threads", ba.threads, "thread counts to time")->capture_default_str();
+  ba_cmd->add_flag("!--no-torch", ba.torch, "leave PyTorch out");
+  ba_cmd->add_option("--out", ba.out_dir, "results folder")->capture_default_str();
+  ba_cmd->add_option("--work-dir", ba.work_dir, "folder for the extracts (default: a new one under /tmp)");
   tool::BenchLatencyOptions bl;
   auto* bl_cmd = bench->add_subcommand(
       "latency", "run a graph on a recording: per-stage, per-hop and end-to-end latency from the traces, throughput, "
@@ -284,7 +312,22 @@ int main(int argc, char** argv) {
       fmt::print("{}", runtime::render_roudi_toml(runtime::default_mempools(), roudi_group));
       return 0;
     }
-    if (bt_cmd->parsed()) return tool::run_bench_transport(bt);
+    if (bt_cmd->parsed()) {
+      bt.command_line = tool::shell_join(argc, argv);
+      return tool::run_bench_transport(bt);
+    }
+    if (bc_cmd->parsed()) {
+      bc.command_line = tool::shell_join(argc, argv);
+      return tool::run_bench_compute(bc);
+    }
+    if (bi_cmd->parsed()) {
+      bi.command_line = tool::shell_join(argc, argv);
+      return tool::run_bench_inference(bi);
+    }
+    if (ba_cmd->parsed()) {
+      ba.command_line = tool::shell_join(argc, argv);
+      return tool::run_bench_adapt(ba);
+    }
     if (bl_cmd->parsed()) {
       bl.command_line = tool::shell_join(argc, argv);
       return tool::run_bench_latency(bl);

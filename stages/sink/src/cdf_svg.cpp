@@ -6,30 +6,16 @@
 
 #include <fmt/format.h>
 
+#include "svg_text.hpp"
+
 namespace myoflow::sink {
 namespace {
 
-// Colour-blind-safe first (Okabe-Ito), then a few more.
-constexpr std::array<const char*, 10> palette = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00",
-                                                 "#56B4E9", "#000000", "#8C564B", "#7F7F7F", "#BCBD22"};
+using svg::escape;
 
 // Layout, in px.
 constexpr double width = 980, margin_left = 70, plot_width = 560, legend_left = margin_left + plot_width + 30;
 constexpr double title_height = 36, panel_height = 330, panel_gap = 30, plot_top = 28, plot_height = 250;
-
-std::string escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string curve_path(const CdfCurve& c, const LogAxis& axis, double top) {
   const auto& v = c.sorted_ns;
@@ -132,7 +118,7 @@ std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panel
                        margin_left - 44, top + plot_height / 2);
     for (std::size_t i = 0; i < panel.curves.size(); ++i) {
       const CdfCurve& c = panel.curves[i];
-      const char* colour = palette[static_cast<std::size_t>(std::abs(c.colour)) % palette.size()];
+      const char* colour = svg::colour(c.colour);
       const char* dash = c.dashed ? " stroke-dasharray=\"6,3\"" : "";
       if (!c.sorted_ns.empty())
         out += fmt::format("<path d=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.6\"{}><title>{}</title></path>\n",

@@ -1,0 +1,162 @@
+// The `myoflow bench` commands in their short modes, as CI runs them (docs/benchmarks.md): each
+// writes its results folder (CSV, Markdown with the command and the machine, SVG, machine.txt),
+// and what it reports is what was measured. Timing is never asserted: only that every case ran,
+// its numbers are present and sane, and the files agree with each other. `bench latency` has its
+// own test in tests/integration (its sums are checked there, message by message).
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "../integration/harness.hpp"
+#include "myoflow/runtime/process.hpp"
+
+using namespace myoflow;
+using namespace myoflow::runtime;
+
+namespace {
+
+using Row = std::map<std::string, std::string>;
+
+// Plain CSV with a header (our results.csv files; a quoted field holds no comma in these).
+std::vector<Row> read_csv(const std::string& path) {
+  std::istringstream in(read_file(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> keys;
+  std::stringstream hs(line);
+  for (std::string k; std::getline(hs, k, ',');) keys.push_back(k);
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    Row row;
+    std::stringstream ss(line);
+    std::string v;
+    for (std::size_t i = 0; i < keys.size() && std::getline(ss, v, ','); ++i) row[keys[i]] = v;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string scratch(const char* name) {
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+void check_folder(const std::string& out, const char* svg, const std::string& command) {
+  for (const char* f : {"results.csv", "results.md", "machine.txt", svg})
+    CHECK_MESSAGE(std::filesystem::exists(out + "/" + f), f);
+  const std::string md = read_file(out + "/results.md");
+  CHECK(md.find("Command: `" + test::bin("myoflow") + " " + command) != std::string::npos);
+  CHECK(read_file(out + "/machine.txt").find("## lscpu") != std::string::npos);
+  const std::string s = read_file(out + "/" + svg);
+  CHECK(s.rfind("<svg", 0) == 0);
+  CHECK(s.find("</svg>") != std::string::npos);
+}
+
+}  // namespace
+
+TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP for every payload, losing nothing") {
+  const std::string dir = scratch("bench-transport"), out = dir + "/results";
+  test::run_tool(dir, "bench", {"bench", "transport", "--count", "60", "--warmup", "10", "--out", out});
+  check_folder(out, "latency.svg", "bench transport");
+  const auto rows = read_csv(out + "/results.csv");
+  REQUIRE(rows.size() == 9);
+  std::map<std::string, std::size_t> per_path;
+  for (const auto& r : rows) {
+    CAPTURE(r.at("path"));
+    CAPTURE(r.at("size"));
+    ++per_path[r.at("path")];
+    CHECK(r.at("received") == "60");
+    CHECK(r.at("lost") == "0");
+    const double p50 = std::stod(r.at("one_way_p50_us")), p99 = std::stod(r.at("one_way_p99_us"));
+    CHECK(p50 > 0);
+    CHECK(p99 >= p50);
+    CHECK(std::stod(r.at("one_way_max_us")) >= p99);
+    // Shared memory and loans where the path promises them, and only there.
+    const bool shm = r.at("path") != "dds-udp";
+    CHECK(r.at("shm") == (shm ? "1" : "0"));
+    CHECK(r.at("loan") == (shm ? "1" : "0"));
+  }
+  CHECK(per_path == std::map<std::string, std::size_t>{{"dds-shm", 3}, {"dds-udp", 3}, {"iox", 3}});
+  // Zero copy: iceoryx sent no datagram at all; the UDP path sent at least one per 1 MiB message.
+  for (const auto& r : rows) {
+    if (r.at("path") == "iox") CHECK(r.at("udp_datagrams") == "0");
+    if (r.at("path") == "dds-udp" && r.at("size") == "1m") CHECK(std::stoul(r.at("udp_datagrams")) >= 70);
+  }
+  CHECK(read_file(out + "/results.md").find("Growth of the median") != std::string::npos);
+}
+
+TEST_CASE("bench compute --quick times the filter, the windower and every registered feature set") {
+  const std::string dir = scratch("bench-compute"), out = dir + "/results";
+  test::run_tool(dir, "bench", {"bench", "compute", "--quick", "--out", out});
+  check_folder(out, "compute.svg", "bench compute --quick");
+  const auto rows = read_csv(out + "/results.csv");
+  // Every feature set the registry lists is there, by name (`myoflow features list`).
+  const std::string listed = test::run_tool(dir, "list", {"features", "list"});
+  std::size_t sets = 0;
+  for (const auto& r : rows) {
+    CAPTURE(r.at("benchmark"));
+    CHECK(std::stod(r.at("ns_per_call")) > 0);
+    CHECK(std::stod(r.at("iterations")) >= 1);
+    if (r.at("benchmark").rfind("BM_feature/", 0) == 0) {
+      ++sets;
+      CHECK(listed.find(r.at("benchmark").substr(11)) != std::string::npos);
+    }
+  }
+  CHECK(sets >= 30);
+  for (const char* b : {"BM_filter_streaming/10", "BM_filter_streaming/50", "BM_windower", "BM_feature/tsd"}) {
+    bool found = false;
+    for (const auto& r : rows) found = found || r.at("benchmark") == b;
+    CHECK_MESSAGE(found, b);
+  }
+  CHECK(read_file(out + "/results.md").find("| BM_feature/spectrogram |") != std::string::npos);
+}
+
+TEST_CASE("bench inference --quick times the ConvNet, the TSD DNN and the LDA per window and the batched TSD DNN") {
+  const std::string dir = scratch("bench-inference"), out = dir + "/results";
+  test::run_tool(dir, "bench", {"bench", "inference", "--quick", "--out", out});
+  check_folder(out, "inference.svg", "bench inference --quick");
+  const auto rows = read_csv(out + "/results.csv");
+  std::map<std::string, Row> by;
+  for (const auto& r : rows) by[r.at("model") + "/" + r.at("batch")] = r;
+  for (const char* k : {"convnet/1", "tsd_dnn/1", "lda_tsd/1"}) {
+    REQUIRE_MESSAGE(by.count(k), k);
+    const auto& r = by[k];
+    CHECK(r.at("impl") == "myoflow");
+    CHECK(r.at("count") == "300");
+    CHECK(std::stod(r.at("p50_us")) > 0);
+    CHECK(std::stod(r.at("p99_us")) >= std::stod(r.at("p50_us")));
+  }
+  REQUIRE(by.count("tsd_dnn/256"));
+  CHECK(std::stod(by["tsd_dnn/256"].at("windows_per_s")) > 0);
+  CHECK(rows.size() == 4);  // --quick leaves PyTorch out
+}
+
+TEST_CASE("bench adapt --quick runs one SCADANN adaptation on the bundled recording and times its three steps") {
+  const std::string dir = scratch("bench-adapt"), out = dir + "/results";
+  const std::string printed =
+      test::run_tool(dir, "bench", {"bench", "adapt", "--quick", "--out", out, "--work-dir", dir + "/work"});
+  check_folder(out, "adapt.svg", "bench adapt --quick");
+  const auto rows = read_csv(out + "/results.csv");
+  REQUIRE(rows.size() == 1);
+  const auto& r = rows[0];
+  CHECK(r.at("arch") == "tsd-dnn");
+  CHECK(r.at("impl") == "myoflow");
+  const double dann = std::stod(r.at("dann_s")), relabel = std::stod(r.at("relabel_s")),
+               step3 = std::stod(r.at("step3_s")), total = std::stod(r.at("total_s"));
+  CHECK(dann > 0);
+  CHECK(step3 > 0);
+  CHECK(total == doctest::Approx(dann + relabel + step3).epsilon(0.01));
+  // The heuristic kept some of the target's windows, and no more than it has (the second extract
+  // printed is the target's: "... -> N windows ...").
+  const auto arrow = printed.find("-> ", printed.find("-> ") + 1);
+  REQUIRE(arrow != std::string::npos);
+  const std::size_t windows = std::stoul(printed.substr(arrow + 3));
+  CHECK(windows > 100);
+  CHECK(std::stoul(r.at("kept")) > 0);
+  CHECK(std::stoul(r.at("kept")) <= windows);
+}

@@ -1,0 +1,291 @@
+// `myoflow bench compute | inference | adapt`: see bench_micro.hpp. The executables measure;
+// this file only runs them and lays out what they wrote, so a figure in results.md is always one
+// of results.csv's.
+
+#include "bench_micro.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "bench_report.hpp"
+#include "commands.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/process.hpp"
+#include "myoflow/sink/bar_svg.hpp"
+
+namespace myoflow::tool {
+using namespace runtime;
+
+namespace {
+
+using Row = std::map<std::string, std::string>;
+
+// A CSV with a header line (the first that starts with `header_start`: Google Benchmark writes its
+// context lines before it); fields may be "quoted" (it quotes names and labels).
+std::vector<Row> read_csv(const std::string& path, const std::string& header_start = "") {
+  std::istringstream in(read_file(path));
+  const auto fields = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    bool quoted = false;
+    for (const char c : line) {
+      if (c == '"') quoted = !quoted;
+      else if (c == ',' && !quoted) out.emplace_back();
+      else out.back() += c;
+    }
+    return out;
+  };
+  std::string line;
+  std::vector<std::string> keys;
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto f = fields(line);
+    if (keys.empty()) {
+      if (line.rfind(header_start, 0) != 0) continue;
+      keys = f;
+      continue;
+    }
+    Row r;
+    for (std::size_t i = 0; i < keys.size() && i < f.size(); ++i) r[keys[i]] = f[i];
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+double number(const Row& r, const std::string& key) {
+  const auto it = r.find(key);
+  if (it == r.end() || it->second.empty()) return 0;
+  try {
+    return std::stod(it->second);
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+std::string field(const Row& r, const std::string& key) {
+  const auto it = r.find(key);
+  return it == r.end() ? std::string() : it->second;
+}
+
+// Runs one benchmark executable of this build; its stdout goes to <dir>/console.txt and is echoed.
+std::string run_executable(const std::string& name, std::vector<std::string> args, const std::string& dir,
+                           double timeout_s) {
+  const std::string exe = executable_dir() + "/" + name;
+  if (!std::filesystem::exists(exe))
+    throw Error(Exit::unavailable, "{} is not built: configure with -DMYOFLOW_BUILD_BENCH=ON and build it", exe);
+  args.insert(args.begin(), exe);
+  ChildProcess::Options po;
+  po.stdout_path = dir + "/console.txt";
+  po.stderr_path = dir + "/stderr.log";
+  auto p = ChildProcess::spawn(args, po);
+  const auto code = p.wait(timeout_s);
+  if (!code) p.stop(5);
+  if (!code || *code != 0)
+    throw Error(Exit::software, "{} failed ({}); its output: {}, {}", name,
+                code ? fmt::format("exit {}", *code) : "timed out", po.stdout_path, po.stderr_path);
+  const std::string console = read_file(po.stdout_path);
+  fmt::print("{}", console);
+  return console;
+}
+
+// results.md, latency.svg-like chart and machine.txt; returns the cpu line for the heading.
+void finish(const std::string& dir, const std::string& title, const std::string& command, std::string body,
+            const std::string& svg_name, const std::string& svg) {
+  std::string cpu_line;
+  std::ofstream(dir + "/machine.txt") << machine_summary(command, cpu_line);
+  std::ofstream(dir + "/" + svg_name) << svg;
+  const std::string md = fmt::format("# {}\n\nCommand: `{}`  \nMachine: {} (machine.txt)\n\n{}\nFiles: results.csv, "
+                                     "results.md, {}, machine.txt, console.txt (the executable's own output).\n",
+                                     title, command, cpu_line, body, svg_name);
+  std::ofstream(dir + "/results.md") << md;
+  fmt::print("\nresults: {}/results.csv, results.md, {}, machine.txt\n", dir, svg_name);
+}
+
+std::string make_out_dir(const std::string& requested) {
+  std::filesystem::create_directories(requested);
+  return std::filesystem::absolute(requested).string();
+}
+
+}  // namespace
+
+int run_bench_compute(const BenchComputeOptions& o) {
+  const std::string dir = make_out_dir(o.out_dir);
+  const int reps = o.quick ? 1 : std::max(1, o.repetitions);
+  std::vector<std::string> args = {"--benchmark_out=" + dir + "/gbench.csv", "--benchmark_out_format=csv",
+                                   fmt::format("--benchmark_min_time={}", o.quick ? 0.005 : o.min_time_s)};
+  if (reps > 1) {
+    args.push_back(fmt::format("--benchmark_repetitions={}", reps));
+    args.push_back("--benchmark_report_aggregates_only=true");
+  }
+  if (!o.filter.empty()) args.push_back("--benchmark_filter=" + o.filter);
+  run_executable("myoflow-bench-compute", args, dir, 3600);
+
+  // One line per benchmark: its median over the repetitions (or the one run) and their spread.
+  struct Bench {
+    std::string name, label;
+    double ns = 0, stddev_ns = 0, iterations = 0;
+  };
+  std::vector<Bench> benches;
+  const auto find = [&](const std::string& name) -> Bench& {
+    for (auto& b : benches)
+      if (b.name == name) return b;
+    return benches.emplace_back(Bench{name, "", 0, 0, 0});
+  };
+  const auto to_ns = [](double v, const std::string& unit) {
+    return unit == "us" ? v * 1e3 : unit == "ms" ? v * 1e6 : unit == "s" ? v * 1e9 : v;
+  };
+  for (const auto& r : read_csv(dir + "/gbench.csv", "name,")) {
+    std::string name = field(r, "name");
+    if (!field(r, "error_occurred").empty() && field(r, "error_occurred") != "false")
+      throw Error(Exit::software, "benchmark {} reported an error: {}", name, field(r, "error_message"));
+    const double ns = to_ns(number(r, "cpu_time"), field(r, "time_unit"));
+    std::string kind;
+    for (const char* suffix : {"_median", "_stddev", "_mean", "_cv"})
+      if (name.size() > std::string(suffix).size() && name.compare(name.size() - std::string(suffix).size(),
+                                                                   std::string::npos, suffix) == 0) {
+        kind = suffix;
+        name.erase(name.size() - kind.size());
+      }
+    if (kind == "_mean" || kind == "_cv") continue;
+    Bench& b = find(name);
+    if (kind == "_stddev") b.stddev_ns = ns;
+    else {
+      b.ns = ns;
+      b.iterations = number(r, "iterations");
+      b.label = field(r, "label");
+    }
+  }
+  if (benches.empty()) throw Error(Exit::software, "myoflow-bench-compute measured nothing (filter '{}')", o.filter);
+
+  // The signal-stage targets (per call, one 10-channel window or one 10-sample block).
+  const std::map<std::string, double> target_us = {
+      {"BM_filter_streaming/10", 5}, {"BM_feature/spectrogram", 20}, {"BM_feature/tsd", 40}};
+  std::ofstream csv(dir + "/results.csv");
+  csv << "benchmark,ns_per_call,stddev_ns,repetitions,iterations,label,target_ns\n";
+  std::string body = fmt::format(
+      "CPU time per call (Google Benchmark): {}. One 10-channel, 150-sample window per feature set; one block of N samples x 10 channels per "
+      "streaming filter call.\n\n| benchmark | µs per call | ± µs | what | target µs |\n|---|---:|---:|---|---:|\n",
+      reps > 1 ? fmt::format("the median of {} repetitions of at least {} s each, ± their standard deviation", reps,
+                             o.min_time_s)
+               : fmt::format("one run of at least {} s", o.quick ? 0.005 : o.min_time_s));
+  std::vector<sink::BarRow> bars;
+  for (const auto& b : benches) {
+    const auto t = target_us.find(b.name);
+    csv << fmt::format("{},{:.1f},{:.1f},{},{:.0f},\"{}\",{}\n", b.name, b.ns, b.stddev_ns, reps, b.iterations, b.label,
+                       t == target_us.end() ? std::string() : fmt::format("{:.0f}", t->second * 1e3));
+    body += fmt::format("| {} | {:.2f} | {} | {} | {} |\n", b.name, b.ns / 1e3,
+                        reps > 1 ? fmt::format("{:.2f}", b.stddev_ns / 1e3) : std::string(), b.label,
+                        t == target_us.end() ? std::string()
+                                             : fmt::format("≤ {:.0f} ({})", t->second,
+                                                           b.ns / 1e3 <= t->second ? "met" : "missed"));
+    bars.push_back({b.name, {b.ns / 1e3}});
+  }
+  finish(dir, "Compute micro-benchmarks", o.command_line, body, "compute.svg",
+         sink::bar_svg("CPU time per call (median)", {"per call"}, bars));
+  return 0;
+}
+
+int run_bench_inference(const BenchInferenceOptions& o) {
+  const std::string dir = make_out_dir(o.out_dir);
+  const int count = o.quick ? 300 : o.count;
+  std::vector<std::string> args = {"--count", std::to_string(count), "--torch-count", std::to_string(o.torch_count),
+                                   "--csv", dir + "/results.csv"};
+  if (o.quick || !o.torch) args.push_back("--no-torch");
+  run_executable("myoflow-bench-inference", args, dir, 3600);
+  const auto rows = read_csv(dir + "/results.csv");
+  std::map<std::string, double> ours_p50;
+  for (const auto& r : rows)
+    if (field(r, "impl") == "myoflow" && field(r, "batch") == "1") ours_p50[field(r, "model")] = number(r, "p50_us");
+  std::string body =
+      "Eval-mode inference, one window per call (batch 1), preallocated, one thread; the batched TSD DNN as "
+      "throughput. PyTorch rows (if python3-torch is installed) are the same architectures under torch.no_grad in the "
+      "same run; ratio = PyTorch p50 / myoflow p50.\n\n"
+      "| model | implementation | threads | batch | windows | p50 µs | p99 µs | max µs | windows/s | ratio |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::vector<sink::BarRow> bars;
+  for (const auto& r : rows) {
+    const bool batched = field(r, "batch") != "1";
+    const bool torch = field(r, "impl").rfind("pytorch", 0) == 0;
+    const auto ours = ours_p50.find(field(r, "model"));
+    body += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.0f} | {} |\n", field(r, "model"), field(r, "impl"),
+                        field(r, "threads"), field(r, "batch"), field(r, "count"), field(r, "p50_us"), field(r, "p99_us"),
+                        field(r, "max_us"), number(r, "windows_per_s"),
+                        torch && ours != ours_p50.end() && ours->second > 0
+                            ? fmt::format("{:.1f}x", number(r, "p50_us") / ours->second)
+                            : std::string());
+    if (!batched)
+      bars.push_back({fmt::format("{}, {}, {} thread{}", field(r, "model"), field(r, "impl"), field(r, "threads"),
+                                  field(r, "threads") == "1" ? "" : "s"),
+                      {number(r, "p50_us"), number(r, "p99_us")}});
+  }
+  finish(dir, "Inference, one window per call", o.command_line, body, "inference.svg",
+         sink::bar_svg("Inference latency per window (batch 1)", {"p50", "p99"}, bars));
+  return 0;
+}
+
+int run_bench_adapt(const BenchAdaptOptions& o) {
+  const std::string dir = make_out_dir(o.out_dir);
+  const std::string work = make_work_dir(o.work_dir, "myoflow-bench-adapt");
+  std::string source = o.source, target = o.target;
+  // Without folders: the bundled participant's blocks (in --quick, their first cycle only).
+  const std::string cycles = o.quick ? "&cycles=0" : "";
+  for (auto [folder, split] : {std::pair{&source, "train"}, std::pair{&target, "test"}}) {
+    if (!folder->empty()) continue;
+    ExtractOptions ex;
+    ex.source = std::string("bundled:?split=") + split + cycles;
+    ex.sets = o.quick ? std::vector<std::string>{"tsd"} : std::vector<std::string>{"tsd", "spectrogram"};
+    ex.filter = "reference";
+    ex.out_dir = work + "/" + split;
+    run_extract(ex);
+    *folder = ex.out_dir;
+  }
+  std::vector<std::string> args = {"--source",       source,
+                                   "--target",       target,
+                                   "--epochs-dann",  std::to_string(o.quick ? 1 : o.epochs_dann),
+                                   "--epochs-step3", std::to_string(o.quick ? 1 : o.epochs_step3),
+                                   "--archs",        o.quick ? std::string("tsd-dnn") : o.archs,
+                                   "--threads",      o.quick ? std::string("1") : o.threads,
+                                   "--csv",          dir + "/results.csv"};
+  if (o.quick || !o.torch) args.push_back("--no-torch");
+  run_executable("myoflow-bench-adapt", args, dir, 4 * 3600);
+  const auto rows = read_csv(dir + "/results.csv");
+  std::map<std::string, double> best_ours;  // per network, myoflow's fastest thread count
+  for (const auto& r : rows)
+    if (field(r, "impl") == "myoflow") {
+      double& b = best_ours[field(r, "arch")];
+      b = b > 0 ? std::min(b, number(r, "total_s")) : number(r, "total_s");
+    }
+  std::string body = fmt::format(
+      "One SCADANN adaptation of one session: DANN for {} epochs (batch 128, the authors' two steps per iteration), the "
+      "stability heuristic with look-back, step 3 for {} epochs (batch 64); fixed epoch counts on both sides. Source "
+      "{}, target {} (its labels unread). ratio = total / myoflow's best total for that network.\n\n"
+      "| network | implementation | threads | DANN s | relabel s | step 3 s | total s | pseudo-labels kept | ratio |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+      o.quick ? 1 : o.epochs_dann, o.quick ? 1 : o.epochs_step3,
+      o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
+      o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`");
+  std::vector<sink::BarRow> bars;
+  for (const auto& r : rows) {
+    const double best = best_ours[field(r, "arch")];
+    body += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {} | {} |\n", field(r, "arch"),
+                        field(r, "impl"), field(r, "threads"), number(r, "dann_s"), number(r, "relabel_s"),
+                        number(r, "step3_s"), number(r, "total_s"), field(r, "kept"),
+                        best > 0 ? fmt::format("{:.2f}", number(r, "total_s") / best) : std::string());
+    bars.push_back({fmt::format("{}, {}, {} thread{}", field(r, "arch"), field(r, "impl"), field(r, "threads"),
+                                field(r, "threads") == "1" ? "" : "s"),
+                    {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
+  }
+  finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",
+         sink::bar_svg("Time of one SCADANN adaptation", {"DANN", "step 3", "total"}, bars));
+  if (o.work_dir.empty()) {  // the bundled extracts were ours alone
+    std::error_code ec;
+    std::filesystem::remove_all(work, ec);
+  }
+  return 0;
+}
+
+}  // namespace myoflow::tool
