@@ -149,7 +149,8 @@ int run_bench_transport(const BenchTransportOptions& o) {
   }
   std::string cpu_line;
   std::ofstream(dir + "/machine.txt") << machine_summary(o.command_line, cpu_line);
-  md = fmt::format("Command: `{}`  \nMachine: {} (machine.txt)\n\n", o.command_line, cpu_line) + md;
+  md = fmt::format("# Transport: one-way latency\n\nCommand: `{}`  \nMachine: {} (machine.txt)\n\n", o.command_line,
+                   cpu_line) + md;
   md += "\nFiles: results.csv, results.md, latency.svg (one-way p50 and p99 per case), machine.txt; "
         "<path>-<size>-ping.log and -pong.log, each process's log.\n";
   std::vector<sink::BarRow> bars;

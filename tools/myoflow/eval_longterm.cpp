@@ -4,8 +4,9 @@
 // Participants are every Participant<P> folder but 10 and 11 (they did not finish); for
 // Participant0 and Participant2 the authors drop day 1 (Training1, Evaluation2, Evaluation3:
 // one training cycle only) and their later days move down one index, as here. Sessions are
-// ordered by number, never by listing order. Every network is trained with batches of 64 and
-// early stopping on a seeded 10 % (the methods: their own validation splits, eval_methods.cpp).
+// ordered by number, never by listing order. Batch sizes are the ones the authors' scripts pass
+// for this dataset (reference_batch below); early stopping is on a seeded 10 % (the methods:
+// their own validation splits, eval_methods.cpp).
 
 #include <algorithm>
 #include <filesystem>
@@ -29,7 +30,19 @@ namespace myoflow::tool {
 namespace {
 
 const std::vector<std::string> paper_methods = {"none", "dann", "vada", "dirt-t", "adabn", "mv", "scadann"};
-constexpr std::size_t batch = 64;
+// The batch sizes the authors' mains pass on this dataset (reference notes, "Batch size"):
+// supervised training 128; adapting to a training session: DANN and AdaBN 128, VADA and DIRT-T
+// 512, MV 256, SCADANN 64; adapting to an evaluation recording: MV 256, every other method 512.
+// A batch larger than the data is clamped to it (adapt/loop.cpp).
+constexpr std::size_t supervised_batch = 128;
+std::size_t reference_batch(const std::string& method, bool training_session) {
+  const auto is = [&](const char* family) { return method.rfind(family, 0) == 0; };  // dann-reference: dann
+  if (is("mv")) return 256;
+  if (!training_session) return 512;
+  if (is("vada") || is("dirt-t")) return 512;
+  if (is("scadann")) return 64;
+  return 128;
+}
 
 struct Net {
   std::string key, name, set;
@@ -114,7 +127,7 @@ struct Loader {
 std::unique_ptr<model::Network> train_on(const Net& n, const LoadedData& d, std::size_t classes, const EvaluateOptions& o,
                                          std::shared_ptr<model::AdamState>* optimizer) {
   auto net = make_network(n.key, d.shape, classes, o.seed);
-  adapt::FitConfig f = adapt::fit_config(batch);
+  adapt::FitConfig f = adapt::fit_config(supervised_batch);
   f.seed = o.seed;
   if (o.max_epochs > 0) f.max_epochs = o.max_epochs;
   const adapt::FitResult r = adapt::train_supervised(*net, labelled_only(d.data, "long-term 3DC training session"), f);
@@ -147,7 +160,7 @@ double run_one(const std::string& m, const Net& n, model::Network& base, const L
   in.target_labelled = &target_labelled;
   in.replay = &replay;
   in.optimizer = std::move(opt);
-  in.batch = batch;
+  in.batch = reference_batch(m, per_recording);  // per recording: a training session's protocol
   in.seed = o.seed;
   in.max_epochs = o.max_epochs;
   in.per_recording = per_recording;
