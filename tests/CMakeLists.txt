@@ -81,3 +81,8 @@ if(TARGET myoflow-bench-compute)
   doctest_discover_tests(myoflow_bench_tests TEST_PREFIX "bench: "
     PROPERTIES TIMEOUT 300 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+
+# The graph fuzz target reads the stages' descriptions from tests/fuzz/stages/ (it cannot start the
+# stages); they must stay what the stages say of themselves.
+add_test(NAME "lint: tests/fuzz/stages holds what every stage's --describe prints"
+         COMMAND sh -c "for s in ingest filter features infer relabel adapt relay sink; do $<TARGET_FILE_DIR:myoflow>/myoflow-$s --describe | cmp -s - ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/stages/$s.txt || { echo \"tests/fuzz/stages/$s.txt is stale: regenerate it with myoflow-$s --describe\"; exit 1; }; done")

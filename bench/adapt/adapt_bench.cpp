@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -143,7 +144,9 @@ int main(int argc, char** argv) {
       }
       if (!o.torch) continue;
       runtime::ChildProcess::Options po;
-      po.stdout_path = "/tmp/myoflow-bench-adapt-torch.out";
+      // Beside the CSV when there is one (a results folder keeps what PyTorch printed).
+      po.stdout_path = o.csv.empty() ? "/tmp/myoflow-bench-adapt-torch.out"
+                                     : (std::filesystem::path(o.csv).parent_path() / ("torch-" + arch + ".out")).string();
       po.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
       const std::string script = std::string(MYOFLOW_SOURCE_DIR) + "/bench/adapt/torch_scadann.py";
       auto p = runtime::ChildProcess::spawn(

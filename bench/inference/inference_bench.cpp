@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <random>
@@ -120,7 +121,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   runtime::ChildProcess::Options o;
-  o.stdout_path = "/tmp/myoflow-bench-torch.out";
+  // Beside the CSV when there is one (a results folder keeps what PyTorch printed).
+  o.stdout_path = csv_path.empty() ? "/tmp/myoflow-bench-torch.out"
+                                   : (std::filesystem::path(csv_path).parent_path() / "torch.out").string();
   // Debian's default libblas is the reference BLAS; give PyTorch OpenBLAS, for this process only.
   o.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
   const std::string script = std::string(MYOFLOW_SOURCE_DIR) + "/bench/inference/torch_inference.py";

@@ -7,6 +7,7 @@
 
 #include <vector>
 
+#include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/roudi_config.hpp"
@@ -56,6 +57,7 @@ class DdsPublisher final : public detail::PublisherPort {
     check(writer_, cfg, "dds_create_writer");
     c.shared_memory = dds_is_shared_memory_available(writer_);
     c.loaned = dds_is_loan_available(writer_);
+    shared_memory_ = c.shared_memory;
     loaned_ = c.loaned;
     if (!loaned_) {
       for (int i = 0; i < 4; ++i) {
@@ -97,13 +99,26 @@ class DdsPublisher final : public detail::PublisherPort {
   }
   bool has_subscribers() noexcept override {
     dds_publication_matched_status_t st{};
-    return dds_get_publication_matched_status(writer_, &st) == DDS_RETCODE_OK && st.current_count > 0;
+    if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK || st.current_count == 0) {
+      matched_since_ns_ = 0;
+      return false;
+    }
+    if (!shared_memory_) return true;
+    // Over shared memory Cyclone hands each sample to an iceoryx publisher, and RouDi connects the
+    // reader's iceoryx subscriber to it in its discovery loop (every 100 ms), which can come after
+    // DDS discovery has matched the two. A sample written in between reaches no one and no counter
+    // sees it (under ASan one of 300 went so). A match counts once it has held for three loops.
+    const std::int64_t now = now_ns();
+    if (matched_since_ns_ == 0) matched_since_ns_ = now;
+    return now - matched_since_ns_ >= shm_settle_ns;
   }
 
  private:
   std::string topic_name_;
+  static constexpr std::int64_t shm_settle_ns = 300'000'000;
   dds_entity_t topic_ = 0, writer_ = 0;
-  bool loaned_ = false;
+  bool loaned_ = false, shared_memory_ = false;
+  std::int64_t matched_since_ns_ = 0;  // when the current match was first seen; 0: none
   std::vector<std::unique_ptr<std::byte[]>> heap_;  // samples dds_write copies from, when no loans
   std::vector<void*> free_;
   std::uint64_t refusals_ = 0, errors_ = 0;

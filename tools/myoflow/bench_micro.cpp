@@ -92,7 +92,7 @@ std::string run_executable(const std::string& name, std::vector<std::string> arg
   return console;
 }
 
-// results.md, latency.svg-like chart and machine.txt; returns the cpu line for the heading.
+// machine.txt, the chart, and results.md: the body under a heading with the command and the machine.
 void finish(const std::string& dir, const std::string& title, const std::string& command, std::string body,
             const std::string& svg_name, const std::string& svg) {
   std::string cpu_line;
@@ -144,11 +144,11 @@ int run_bench_compute(const BenchComputeOptions& o) {
       throw Error(Exit::software, "benchmark {} reported an error: {}", name, field(r, "error_message"));
     const double ns = to_ns(number(r, "cpu_time"), field(r, "time_unit"));
     std::string kind;
-    for (const char* suffix : {"_median", "_stddev", "_mean", "_cv"})
-      if (name.size() > std::string(suffix).size() && name.compare(name.size() - std::string(suffix).size(),
-                                                                   std::string::npos, suffix) == 0) {
+    for (const std::string suffix : {"_median", "_stddev", "_mean", "_cv"})  // the aggregates of repetitions
+      if (name.size() > suffix.size() && name.ends_with(suffix)) {
         kind = suffix;
-        name.erase(name.size() - kind.size());
+        name.resize(name.size() - suffix.size());
+        break;
       }
     if (kind == "_mean" || kind == "_cv") continue;
     Bench& b = find(name);
@@ -259,21 +259,25 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
       double& b = best_ours[field(r, "arch")];
       b = b > 0 ? std::min(b, number(r, "total_s")) : number(r, "total_s");
     }
+  // One training epoch of each kind: the step's time over its fixed epoch count.
+  const double epochs_dann = o.quick ? 1 : o.epochs_dann, epochs_step3 = o.quick ? 1 : o.epochs_step3;
   std::string body = fmt::format(
       "One SCADANN adaptation of one session: DANN for {} epochs (batch 128, the authors' two steps per iteration), the "
       "stability heuristic with look-back, step 3 for {} epochs (batch 64); fixed epoch counts on both sides. Source "
-      "{}, target {} (its labels unread). ratio = total / myoflow's best total for that network.\n\n"
-      "| network | implementation | threads | DANN s | relabel s | step 3 s | total s | pseudo-labels kept | ratio |\n"
-      "|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+      "{}, target {} (its labels unread). Per epoch: the step's time over its fixed epoch count. ratio = total / myoflow's best total for that network.\n\n"
+      "| network | implementation | threads | DANN s | relabel s | step 3 s | total s | DANN s per epoch | step 3 s per "
+      "epoch | pseudo-labels kept | ratio |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
       o.quick ? 1 : o.epochs_dann, o.quick ? 1 : o.epochs_step3,
       o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
       o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`");
   std::vector<sink::BarRow> bars;
   for (const auto& r : rows) {
     const double best = best_ours[field(r, "arch")];
-    body += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {} | {} |\n", field(r, "arch"),
-                        field(r, "impl"), field(r, "threads"), number(r, "dann_s"), number(r, "relabel_s"),
-                        number(r, "step3_s"), number(r, "total_s"), field(r, "kept"),
+    body += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.3f} | {} | {} |\n",
+                        field(r, "arch"), field(r, "impl"), field(r, "threads"), number(r, "dann_s"),
+                        number(r, "relabel_s"), number(r, "step3_s"), number(r, "total_s"),
+                        number(r, "dann_s") / epochs_dann, number(r, "step3_s") / epochs_step3, field(r, "kept"),
                         best > 0 ? fmt::format("{:.2f}", number(r, "total_s") / best) : std::string());
     bars.push_back({fmt::format("{}, {}, {} thread{}", field(r, "arch"), field(r, "impl"), field(r, "threads"),
                                 field(r, "threads") == "1" ? "" : "s"),
