@@ -55,18 +55,7 @@ std::string bar_svg(const std::string& title, const std::vector<std::string>& se
                        x, title_height + 2, svg::colour(static_cast<int>(s)), x + 20, title_height + 11,
                        svg::escape(series[s]));
   }
-  for (int d = axis.first_decade; d <= axis.last_decade; ++d) {
-    const double x = axis.x(std::pow(10.0, d), plot_left, plot_width);
-    out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#bbbbbb\"/>\n"
-                       "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4}</text>\n",
-                       x, top, bottom, bottom + 16, decade_label(d));
-    if (d == axis.last_decade) break;
-    for (const double m : {2.0, 5.0}) {
-      const double xm = axis.x(m * std::pow(10.0, d), plot_left, plot_width);
-      out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#eeeeee\"/>\n", xm,
-                         top, bottom);
-    }
-  }
+  out += decade_grid(axis, plot_left, plot_width, top, bottom);
   out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">time (log scale)</text>\n",
                      plot_left + plot_width / 2, bottom + 34);
   for (std::size_t r = 0; r < rows.size(); ++r) {

@@ -73,6 +73,23 @@ std::string decade_label(int decade) {
   return fmt::format("{} {}", static_cast<long long>(std::llround(std::pow(10.0, power))), units[unit]);
 }
 
+std::string decade_grid(const LogAxis& axis, double left, double plot_w, double top, double bottom) {
+  std::string out;
+  for (int d = axis.first_decade; d <= axis.last_decade; ++d) {
+    const double x = axis.x(std::pow(10.0, d), left, plot_w);
+    out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#bbbbbb\"/>\n"
+                       "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4}</text>\n",
+                       x, top, bottom, bottom + 16, decade_label(d));
+    if (d == axis.last_decade) break;
+    for (const double m : {2.0, 5.0}) {
+      const double xm = axis.x(m * std::pow(10.0, d), left, plot_w);
+      out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#eeeeee\"/>\n", xm,
+                         top, bottom);
+    }
+  }
+  return out;
+}
+
 std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panels) {
   const LogAxis axis = log_axis(panels);
   const double height = title_height + static_cast<double>(panels.size()) * (panel_height + panel_gap);
@@ -89,18 +106,7 @@ std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panel
     out += fmt::format("<g class=\"panel\">\n<text x=\"{}\" y=\"{:.1f}\" font-weight=\"bold\">{}</text>\n", margin_left,
                        base + 16, escape(panel.title));
     // Grid: decades (and 2x, 5x between them) on x, guide fractions on y.
-    for (int d = axis.first_decade; d <= axis.last_decade; ++d) {
-      const double x = axis.x(std::pow(10.0, d), margin_left, plot_width);
-      out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#bbbbbb\"/>\n"
-                         "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4}</text>\n",
-                         x, top, bottom, bottom + 16, decade_label(d));
-      if (d == axis.last_decade) break;
-      for (const double m : {2.0, 5.0}) {
-        const double xm = axis.x(m * std::pow(10.0, d), margin_left, plot_width);
-        out += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#eeeeee\"/>\n", xm,
-                           top, bottom);
-      }
-    }
+    out += decade_grid(axis, margin_left, plot_width, top, bottom);
     for (const double f : {0.0, 0.5, 0.9, 0.99, 1.0}) {
       const double y = top + plot_height * (1.0 - f);
       // 0.99 sits 2.5 px below 1: its label goes inside the plot, at the right, below its line.

@@ -40,6 +40,10 @@ LogAxis log_axis(const std::vector<CdfPanel>& panels) noexcept;
 /// "1 µs", "10 µs", "100 µs", "1 ms", "10 ms", "100 ms", "1 s", ...; "0.1 µs" below.
 std::string decade_label(int decade);
 
+/// The vertical grid of a log axis from top to bottom: a labelled line per decade, faint ones at
+/// 2x and 5x between them (the plots of cdf_svg and bar_svg share it).
+std::string decade_grid(const LogAxis& axis, double left, double width, double top, double bottom);
+
 /// The whole SVG document; every panel shares one x axis.
 std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panels);
 
