@@ -8,7 +8,6 @@
 
 #include <filesystem>
 #include <map>
-#include <sstream>
 
 #include "../integration/harness.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -18,26 +17,8 @@ using namespace myoflow::runtime;
 
 namespace {
 
-using Row = std::map<std::string, std::string>;
-
-// Plain CSV with a header (our results.csv files; a quoted field holds no comma in these).
-std::vector<Row> read_csv(const std::string& path) {
-  std::istringstream in(read_file(path));
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> keys;
-  std::stringstream hs(line);
-  for (std::string k; std::getline(hs, k, ',');) keys.push_back(k);
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    Row row;
-    std::stringstream ss(line);
-    std::string v;
-    for (std::size_t i = 0; i < keys.size() && std::getline(ss, v, ','); ++i) row[keys[i]] = v;
-    rows.push_back(row);
-  }
-  return rows;
-}
+using Row = test::CsvRow;
+using test::read_csv;
 
 std::string scratch(const char* name) {
   const auto dir = std::filesystem::temp_directory_path() / name;

@@ -7,9 +7,6 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <map>
-#include <sstream>
 
 #include "harness.hpp"
 #include "myoflow/runtime/trace.hpp"
@@ -21,24 +18,6 @@ using namespace myoflow::runtime;
 namespace {
 
 const std::string two_gestures = "bundled:?split=test&cycles=0&gestures=0,1";
-
-std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> keys;
-  std::stringstream hs(line);
-  for (std::string k; std::getline(hs, k, ',');) keys.push_back(k);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    std::map<std::string, std::string> row;
-    std::stringstream ss(line);
-    std::string v;
-    for (std::size_t i = 0; i < keys.size() && std::getline(ss, v, ','); ++i) row[keys[i]] = v;
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 // For every record with a payload: the runtime's compute_ns and hop_ns (what the sink's live table
 // uses) over the rebuilt header sum to arrival minus the first stage's input stamp, exactly.
@@ -102,7 +81,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
     for (const auto& r : records) markers += r.payload ? 0 : 1;
     CHECK(markers == 1);
   }
-  const auto runs = read_csv(out + "/runs.csv");
+  const auto runs = test::read_csv(out + "/runs.csv");
   REQUIRE(runs.size() == 2);
   for (const auto& r : runs) {
     CAPTURE(r.at("run"));
@@ -114,7 +93,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
     CHECK(r.at("max_abs_residual_ns") == "0");
   }
   // A line per series per run: 4 compute, 4 hops, end to end.
-  const auto results = read_csv(out + "/results.csv");
+  const auto results = test::read_csv(out + "/results.csv");
   CHECK(results.size() == 2 * 9);
   std::size_t hops = 0;
   for (const auto& r : results) {

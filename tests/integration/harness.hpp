@@ -5,6 +5,8 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <map>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +15,28 @@
 #include "myoflow/runtime/roudi.hpp"
 
 namespace myoflow::test {
+
+/// One line of a results CSV the tools write, by column name.
+using CsvRow = std::map<std::string, std::string>;
+
+/// A CSV with a header line, as the bench commands write it (no quoted commas in these files).
+inline std::vector<CsvRow> read_csv(const std::string& path) {
+  std::istringstream in(runtime::read_file(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> keys;
+  std::stringstream hs(line);
+  for (std::string k; std::getline(hs, k, ',');) keys.push_back(k);
+  std::vector<CsvRow> rows;
+  while (std::getline(in, line)) {
+    CsvRow row;
+    std::stringstream ss(line);
+    std::string v;
+    for (std::size_t i = 0; i < keys.size() && std::getline(ss, v, ','); ++i) row[keys[i]] = v;
+    rows.push_back(row);
+  }
+  return rows;
+}
 
 inline std::string bin(const std::string& name) { return runtime::executable_dir() + "/" + name; }
 
