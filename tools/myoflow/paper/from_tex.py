@@ -48,6 +48,16 @@ def line(group, row, f):
     return ",".join([group, row] + cells)
 
 
+def method_lines(tex, label, group_prefix):
+    """The CSV lines of a table with the seven methods as rows, its groups named `<prefix> <net> session <s>`."""
+    out = []
+    for net, s, i, f in rows(table(tex, label), 7):
+        l = line(f"{group_prefix} {net} session {s}", METHODS[i], f)
+        if l:
+            out.append(l)
+    return out
+
+
 def main():
     tex = open(sys.argv[1], encoding="utf-8").read()
     head = "group,row,mean,std,rank,h0,dz"
@@ -55,20 +65,14 @@ def main():
            "\\label{comparison_DA_training_table_Eleven_Gestures} (offline accuracy, Training Recordings; H0 of Holm's test "
            "against No Cal: 0 = rejected, p in brackets)", head]
     for g, label in (("7", "comparison_DA_training_table_seven_gestures"), ("11", "comparison_DA_training_table_Eleven_Gestures")):
-        for net, s, i, f in rows(table(tex, label), 7):
-            l = line(f"{g} {net} session {s}", METHODS[i], f)
-            if l:
-                out.append(l)
+        out += method_lines(tex, label, g)
     open("longterm3dc-offline.csv", "w", encoding="utf-8").write("\n".join(out) + "\n")
     out = ["# Côté-Allard et al., SCADANN paper, Tables \\label{comparison_DA_training_offline_test_online} (training: "
            "Training Recordings as unlabeled data), \\label{comparison_DA_training_online_test_online} (evaluation: the "
            "first Evaluation Recording) and \\label{comparisonRecalibrationAndRecal_SCADANN} (recalibration groups; H0 "
            "there compares the two); 11 gestures, tested on the second Evaluation Recording", head]
     for kind, label in (("training", "comparison_DA_training_offline_test_online"), ("evaluation", "comparison_DA_training_online_test_online")):
-        for net, s, i, f in rows(table(tex, label), 7):
-            l = line(f"{kind} {net} session {s}", METHODS[i], f)
-            if l:
-                out.append(l)
+        out += method_lines(tex, label, kind)
     for _, s, i, f in rows(table(tex, "comparisonRecalibrationAndRecal_SCADANN"), 4):
         net = "convnet" if i < 2 else "tsd-dnn"
         l = line(f"recalibration {net} session {s}", ["recalibration", "recalibration-scadann"][i % 2], f)
