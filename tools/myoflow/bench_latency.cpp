@@ -350,8 +350,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   const auto delays = algorithmic_delay(resolved, checked, sink_node.id, src.sample_rate_hz);
   const Expected expected = expected_messages(resolved, checked, src, sink_type, o.duration_s);
 
-  std::filesystem::create_directories(o.out_dir);
-  const std::string out = std::filesystem::absolute(o.out_dir).string();
+  const std::string out = results_dir(o.out_dir);
   const std::string work = make_work_dir(o.work_dir, "myoflow-bench-latency");
   timespec res{};
   clock_getres(CLOCK_MONOTONIC, &res);

@@ -105,15 +105,10 @@ void finish(const std::string& dir, const std::string& title, const std::string&
   fmt::print("\nresults: {}/results.csv, results.md, {}, machine.txt\n", dir, svg_name);
 }
 
-std::string make_out_dir(const std::string& requested) {
-  std::filesystem::create_directories(requested);
-  return std::filesystem::absolute(requested).string();
-}
-
 }  // namespace
 
 int run_bench_compute(const BenchComputeOptions& o) {
-  const std::string dir = make_out_dir(o.out_dir);
+  const std::string dir = results_dir(o.out_dir);
   const int reps = o.quick ? 1 : std::max(1, o.repetitions);
   std::vector<std::string> args = {"--benchmark_out=" + dir + "/gbench.csv", "--benchmark_out_format=csv",
                                    fmt::format("--benchmark_min_time={}", o.quick ? 0.005 : o.min_time_s)};
@@ -190,7 +185,7 @@ int run_bench_compute(const BenchComputeOptions& o) {
 }
 
 int run_bench_inference(const BenchInferenceOptions& o) {
-  const std::string dir = make_out_dir(o.out_dir);
+  const std::string dir = results_dir(o.out_dir);
   const int count = o.quick ? 300 : o.count;
   std::vector<std::string> args = {"--count", std::to_string(count), "--torch-count", std::to_string(o.torch_count),
                                    "--csv", dir + "/results.csv"};
@@ -228,7 +223,7 @@ int run_bench_inference(const BenchInferenceOptions& o) {
 }
 
 int run_bench_adapt(const BenchAdaptOptions& o) {
-  const std::string dir = make_out_dir(o.out_dir);
+  const std::string dir = results_dir(o.out_dir);
   const std::string work = make_work_dir(o.work_dir, "myoflow-bench-adapt");
   std::string source = o.source, target = o.target;
   // Without folders: the bundled participant's blocks (in --quick, their first cycle only).

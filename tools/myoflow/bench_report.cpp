@@ -92,6 +92,11 @@ std::string machine_summary(const std::string& work, const std::string& command,
   return out;
 }
 
+std::string results_dir(const std::string& requested) {
+  std::filesystem::create_directories(requested);
+  return std::filesystem::absolute(requested).string();
+}
+
 std::string machine_summary(const std::string& command, std::string& cpu_line) {
   const std::string work = make_work_dir("", "myoflow-machine");
   std::string out = machine_summary(work, command, MYOFLOW_SOURCE_DIR, cpu_line);

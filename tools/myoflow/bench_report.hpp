@@ -6,6 +6,9 @@
 
 namespace myoflow::tool {
 
+/// The results folder `requested`, created, as an absolute path.
+std::string results_dir(const std::string& requested);
+
 /// argv as one shell-quotable line ('...' around words that need it).
 std::string shell_join(int argc, const char* const* argv);
 

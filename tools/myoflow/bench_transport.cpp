@@ -66,8 +66,7 @@ double us(const std::map<std::string, std::string>& r, const std::string& key) {
 int run_bench_transport(const BenchTransportOptions& o) {
   const auto sizes = split(o.sizes, ',');
   const auto paths = split(o.paths, ',');
-  std::filesystem::create_directories(o.out_dir);
-  const std::string dir = std::filesystem::absolute(o.out_dir).string();
+  const std::string dir = results_dir(o.out_dir);
   Roudi roudi;
   if (!roudi_running()) roudi = Roudi::start(default_mempools(), dir);
   const std::string exe = executable_dir() + "/myoflow-bench-pingpong";
