@@ -71,6 +71,12 @@ std::string field(const Row& r, const std::string& key) {
   return it == r.end() ? std::string() : it->second;
 }
 
+// A chart row's name: "<network>, <implementation>, <n> thread(s)".
+std::string case_label(const Row& r, const std::string& network_column) {
+  return fmt::format("{}, {}, {} thread{}", field(r, network_column), field(r, "impl"), field(r, "threads"),
+                     field(r, "threads") == "1" ? "" : "s");
+}
+
 // Runs one benchmark executable of this build; its stdout goes to <dir>/console.txt and is echoed.
 std::string run_executable(const std::string& name, std::vector<std::string> args, const std::string& dir,
                            double timeout_s) {
@@ -213,9 +219,7 @@ int run_bench_inference(const BenchInferenceOptions& o) {
                             ? fmt::format("{:.1f}x", number(r, "p50_us") / ours->second)
                             : std::string());
     if (!batched)
-      bars.push_back({fmt::format("{}, {}, {} thread{}", field(r, "model"), field(r, "impl"), field(r, "threads"),
-                                  field(r, "threads") == "1" ? "" : "s"),
-                      {number(r, "p50_us"), number(r, "p99_us")}});
+      bars.push_back({case_label(r, "model"), {number(r, "p50_us"), number(r, "p99_us")}});
   }
   finish(dir, "Inference, one window per call", o.command_line, body, "inference.svg",
          sink::bar_svg("Inference latency per window (batch 1)", {"p50", "p99"}, bars));
@@ -274,8 +278,7 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                         number(r, "relabel_s"), number(r, "step3_s"), number(r, "total_s"),
                         number(r, "dann_s") / epochs_dann, number(r, "step3_s") / epochs_step3, field(r, "kept"),
                         best > 0 ? fmt::format("{:.2f}", number(r, "total_s") / best) : std::string());
-    bars.push_back({fmt::format("{}, {}, {} thread{}", field(r, "arch"), field(r, "impl"), field(r, "threads"),
-                                field(r, "threads") == "1" ? "" : "s"),
+    bars.push_back({case_label(r, "arch"),
                     {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
   }
   finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",
