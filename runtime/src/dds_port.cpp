@@ -5,6 +5,8 @@
 
 #include <dds/ddsc/dds_loan_api.h>
 
+#include <chrono>
+#include <thread>
 #include <vector>
 
 #include "myoflow/runtime/clock.hpp"
@@ -67,7 +69,10 @@ class DdsPublisher final : public detail::PublisherPort {
     }
     report_shm(t, cfg, type, "writer", c);
   }
-  ~DdsPublisher() override { dds_delete(writer_); }
+  ~DdsPublisher() override {
+    drain();
+    dds_delete(writer_);
+  }
 
   void* loan() noexcept override {
     if (loaned_) {
@@ -86,6 +91,7 @@ class DdsPublisher final : public detail::PublisherPort {
   }
   bool publish(void* sample) noexcept override {
     const dds_return_t rc = dds_write(writer_, sample);  // a loaned sample now belongs to the writer
+    last_write_ns_ = now_ns();
     if (!loaned_) free_.push_back(sample);
     if (rc != DDS_RETCODE_OK && errors_++ == 0)
       log::warn("topic '{}': dds_write failed: {}", topic_name_, dds_strretcode(-rc));
@@ -114,11 +120,30 @@ class DdsPublisher final : public detail::PublisherPort {
   }
 
  private:
+  // Over shared memory a reader's Cyclone moves each sample from its iceoryx queue on a listener
+  // thread, and drops any sample whose writer it no longer knows. Deleting the writer tells the
+  // readers over the network, which can beat a busy listener thread: the last samples written,
+  // end of stream among them, then vanish with no counter seeing it (1 of 50 did in CI under
+  // load). Cyclone's own linger on delete waits for acknowledgements only, and counts
+  // shared-memory readers as having acknowledged at once; so the writer stays until its readers
+  // have gone, as they do after end of stream, or until shm_drain_ns has passed since its last
+  // write (docs/transport.md).
+  void drain() noexcept {
+    if (!shared_memory_ || last_write_ns_ == 0) return;
+    while (now_ns() - last_write_ns_ < shm_drain_ns) {
+      dds_publication_matched_status_t st{};
+      if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK || st.current_count == 0) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
   std::string topic_name_;
   static constexpr std::int64_t shm_settle_ns = 300'000'000;
+  static constexpr std::int64_t shm_drain_ns = 1'000'000'000;
   dds_entity_t topic_ = 0, writer_ = 0;
   bool loaned_ = false, shared_memory_ = false;
   std::int64_t matched_since_ns_ = 0;  // when the current match was first seen; 0: none
+  std::int64_t last_write_ns_ = 0;     // 0: nothing written yet
   std::vector<std::unique_ptr<std::byte[]>> heap_;  // samples dds_write copies from, when no loans
   std::vector<void*> free_;
   std::uint64_t refusals_ = 0, errors_ = 0;

@@ -70,6 +70,7 @@ template <msg::Topic T> void pub(Node& node) {
   node.ready();
   if (!node.await_subscribers(out, 10)) throw Error(Exit::unavailable, "no subscriber on '{}'", p.str("topic"));
   const auto count = static_cast<std::uint64_t>(p.integer("count"));
+  log::info("'{}' has a subscriber: publishing {} messages", p.str("topic"), count);  // tests wait for this line
   const double rate = p.real("rate_hz");
   const std::int64_t t0 = now_ns();
   for (std::uint64_t i = 0; i < count && node.running();) {

@@ -8,7 +8,9 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <thread>
 
+#include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
@@ -97,6 +99,33 @@ void exchange(const std::string& transport, const std::string& size, int count,
   CHECK(num(r, "end") == 1);
 }
 
+// A subscriber process that is descheduled (here: SIGSTOP) while its publisher writes the last
+// messages and exits must still get every one of them once it runs again.
+void stall_through_publisher_exit(const std::string& transport) {
+  Env env;
+  const std::vector<std::string> c = {"topic=stall", "topic.transport=" + transport, "topic.depth=128",
+                                      "size=64k", "count=100", "rate_hz=250"};
+  auto with = [&](std::vector<std::string> a) {
+    a.insert(a.end(), c.begin(), c.end());
+    return a;
+  };
+  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}));
+  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}));
+  const std::int64_t deadline = now_ns() + 20'000'000'000;
+  while (read_file(pub.log).find("has a subscriber") == std::string::npos && now_ns() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  REQUIRE_MESSAGE(now_ns() < deadline, read_file(pub.log));
+  // Publishing takes 400 ms; the subscriber sleeps through all of it and through the publisher's end.
+  sub.process.signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  sub.process.signal(SIGCONT);
+  CHECK_MESSAGE(finish(pub) == 0, read_file(pub.log));
+  CHECK_MESSAGE(finish(sub) == 0, read_file(sub.log));
+  const auto r = result(sub);
+  CHECK(num(r, "received") == 100);
+  CHECK(num(r, "end") == 1);
+}
+
 }  // namespace
 
 TEST_SUITE("integration.transport") {
@@ -115,6 +144,11 @@ TEST_CASE("dds over shared memory carries 2 KiB, 64 KiB and 1 MiB payloads intac
 
 TEST_CASE("dds over UDP loopback, with no iceoryx in the peers, carries 64 KiB payloads intact and in order") {
   exchange("dds", "64k", 100, {{"CYCLONEDDS_URI", std::string(dds_config_xml(DdsConfig::udp))}}, true);
+}
+
+TEST_CASE("a subscriber stalled while its publisher ends still receives every message, over iox and dds") {
+  SUBCASE("iox") { stall_through_publisher_exit("iox"); }
+  SUBCASE("dds") { stall_through_publisher_exit("dds"); }
 }
 
 TEST_CASE("dds reports shared memory and loans engaged on both ends") {
