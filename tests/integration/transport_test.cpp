@@ -53,6 +53,12 @@ Peer start(const Env& env, const std::string& name, std::vector<std::string> arg
   return p;
 }
 
+// A peer's own arguments followed by those both peers share.
+std::vector<std::string> with(std::vector<std::string> own, const std::vector<std::string>& shared) {
+  own.insert(own.end(), shared.begin(), shared.end());
+  return own;
+}
+
 // The key=value line the peer printed.
 std::map<std::string, std::string> result(const Peer& p) {
   std::map<std::string, std::string> r;
@@ -83,12 +89,8 @@ void exchange(const std::string& transport, const std::string& size, int count,
   std::vector<std::string> common = {"topic=intact_" + size, "topic.transport=" + transport, "topic.depth=64",
                                      "size=" + size, "count=" + std::to_string(count), "rate_hz=500"};
   if (extra_iox_off) common.push_back("iox=false");
-  auto with = [&](std::vector<std::string> a) {
-    a.insert(a.end(), common.begin(), common.end());
-    return a;
-  };
-  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}), env_vars);
-  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}), env_vars);
+  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}, common), env_vars);
+  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}, common), env_vars);
   CHECK_MESSAGE(finish(pub) == 0, read_file(pub.log));
   CHECK_MESSAGE(finish(sub) == 0, read_file(sub.log));
   const auto r = result(sub);
@@ -105,12 +107,8 @@ void stall_through_publisher_exit(const std::string& transport) {
   Env env;
   const std::vector<std::string> c = {"topic=stall", "topic.transport=" + transport, "topic.depth=128",
                                       "size=64k", "count=100", "rate_hz=250"};
-  auto with = [&](std::vector<std::string> a) {
-    a.insert(a.end(), c.begin(), c.end());
-    return a;
-  };
-  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}));
-  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}));
+  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}, c));
+  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}, c));
   const std::int64_t deadline = now_ns() + 20'000'000'000;
   while (read_file(pub.log).find("has a subscriber") == std::string::npos && now_ns() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -169,12 +167,8 @@ TEST_CASE("a slow consumer with drop-oldest loses messages, and every loss is co
   const int count = 400;
   const std::vector<std::string> c = {"topic=slow_drop", "topic.depth=4", "topic.overflow=drop-oldest",
                                       "count=" + std::to_string(count)};
-  auto sub_args = std::vector<std::string>{"role=sub", "stage_id=2", "take_delay_ms=2"};
-  sub_args.insert(sub_args.end(), c.begin(), c.end());
-  auto pub_args = std::vector<std::string>{"role=pub", "stage_id=1"};
-  pub_args.insert(pub_args.end(), c.begin(), c.end());
-  Peer sub = start(env, "sub", sub_args);
-  Peer pub = start(env, "pub", pub_args);
+  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2", "take_delay_ms=2"}, c));
+  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}, c));
   REQUIRE(finish(pub) == 0);
   REQUIRE(finish(sub) == 0);
   const auto r = result(sub);
@@ -189,12 +183,8 @@ TEST_CASE("a slow consumer with block makes the publisher wait and loses nothing
   const int count = 100, delay_ms = 5, depth = 4;
   const std::vector<std::string> c = {"topic=slow_block", "topic.depth=" + std::to_string(depth),
                                       "topic.overflow=block", "count=" + std::to_string(count)};
-  auto sub_args = std::vector<std::string>{"role=sub", "stage_id=2", "take_delay_ms=" + std::to_string(delay_ms)};
-  sub_args.insert(sub_args.end(), c.begin(), c.end());
-  auto pub_args = std::vector<std::string>{"role=pub", "stage_id=1"};
-  pub_args.insert(pub_args.end(), c.begin(), c.end());
-  Peer sub = start(env, "sub", sub_args);
-  Peer pub = start(env, "pub", pub_args);
+  Peer sub = start(env, "sub", with({"role=sub", "stage_id=2", "take_delay_ms=" + std::to_string(delay_ms)}, c));
+  Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}, c));
   REQUIRE(finish(pub) == 0);
   REQUIRE(finish(sub) == 0);
   const auto r = result(sub);
