@@ -1,6 +1,6 @@
 #pragma once
 // What the fault tests share, on top of tests/integration/harness.hpp: a launch of a graph file
-// written by the test, waiting on a log, the processes of this test's PID namespace (each test
+// written by the test, waiting on its launcher's log, the processes of this test's PID namespace (each test
 // case runs in its own: isolate.sh), their resident memory.
 
 #include <doctest/doctest.h>
@@ -29,22 +29,6 @@ inline std::string fresh_dir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
-}
-
-/// The text of a file, or "" while it does not exist yet.
-inline std::string text_of(const std::string& path) {
-  std::error_code ec;
-  return fs::exists(path, ec) ? runtime::read_file(path) : std::string();
-}
-
-/// Waits up to timeout_s until `path` holds `what`; true if it does.
-inline bool wait_for_text(const std::string& path, const std::string& what, double timeout_s) {
-  const std::int64_t deadline = runtime::now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
-  while (text_of(path).find(what) == std::string::npos) {
-    if (runtime::now_ns() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return true;
 }
 
 inline std::size_t count_of(const std::string& text, const std::string& what) {

@@ -1,13 +1,17 @@
 #pragma once
-// What the graph-level integration tests share: run a myoflow command, and a graph of stage
-// processes under a RouDi of its own (each test case runs in private namespaces: isolate.sh).
+// What the graph-level integration tests share: run a myoflow command, wait for a line in a log,
+// and a graph of stage processes under a RouDi of its own (each test case runs in private
+// namespaces: isolate.sh).
 
 #include <doctest/doctest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -36,6 +40,22 @@ inline std::vector<CsvRow> read_csv(const std::string& path) {
     rows.push_back(row);
   }
   return rows;
+}
+
+/// The text of a file, or "" while it does not exist yet.
+inline std::string text_of(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec) ? runtime::read_file(path) : std::string();
+}
+
+/// Waits up to timeout_s until `path` (a process's log) holds `what`; true if it does.
+inline bool wait_for_text(const std::string& path, std::string_view what, double timeout_s = 15) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (text_of(path).find(what) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return true;
 }
 
 inline std::string bin(const std::string& name) { return runtime::executable_dir() + "/" + name; }

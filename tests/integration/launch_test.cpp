@@ -19,6 +19,7 @@
 
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "harness.hpp"
 
 using namespace myoflow::runtime;
 
@@ -133,9 +134,7 @@ TEST_CASE("a required node that fails stops the graph and the launcher exits wit
 TEST_CASE("SIGTERM to the launcher stops every node and RouDi and leaves no process behind") {
   auto l = start_launch("sigterm", {graphs + "signal.yaml", "ingest.pace=realtime"});
   // Wait until the graph runs (the source reports ready last), then stop it.
-  for (int i = 0; i < 300 && read_file(l.log).find("ingest ready") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  REQUIRE(read_file(l.log).find("ingest ready") != std::string::npos);
+  REQUIRE(myoflow::test::wait_for_text(l.log, "ingest ready"));
   l.process.signal(SIGTERM);
   const auto code = l.process.wait(60);
   REQUIRE(code.has_value());
@@ -147,9 +146,7 @@ TEST_CASE("SIGTERM to the launcher stops every node and RouDi and leaves no proc
 
 TEST_CASE("after a kill -9 of the launcher the next launch stops what it left running and says so") {
   auto first = start_launch("killed", {graphs + "signal.yaml", "ingest.pace=realtime"});
-  for (int i = 0; i < 300 && read_file(first.log).find("ingest ready") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  REQUIRE(read_file(first.log).find("ingest ready") != std::string::npos);
+  REQUIRE(myoflow::test::wait_for_text(first.log, "ingest ready"));
   first.process.signal(SIGKILL);
   REQUIRE(first.process.wait(10).has_value());
   CHECK(myoflow_processes_left() > 0);  // its nodes and RouDi are orphans now
@@ -278,9 +275,7 @@ TEST_CASE("a stale state file and stale iceoryx files of killed processes are re
 
 TEST_CASE("a second launch of a graph that is running is refused while the first runs on") {
   auto first = start_launch("first", {graphs + "signal.yaml", "ingest.pace=realtime"});
-  for (int i = 0; i < 300 && read_file(first.log).find("ingest ready") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  REQUIRE(read_file(first.log).find("ingest ready") != std::string::npos);
+  REQUIRE(myoflow::test::wait_for_text(first.log, "ingest ready"));
   auto second = start_launch("second", {graphs + "signal.yaml"});
   const auto code = second.process.wait(60);
   REQUIRE(code.has_value());

@@ -133,9 +133,7 @@ struct TwoHosts {
   }
   /// Waits until dir/<name>.log says `what`.
   bool wait_log(const std::string& name, const std::string& what, int seconds = 15) const {
-    for (int i = 0; i < seconds * 20 && read_file(dir + "/" + name + ".log").find(what) == std::string::npos; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    return read_file(dir + "/" + name + ".log").find(what) != std::string::npos;
+    return myoflow::test::wait_for_text(dir + "/" + name + ".log", what, seconds);
   }
   /// Nothing of either host outlives its launcher: no state file, no RouDi segment.
   void check_nothing_left() const {
@@ -201,10 +199,7 @@ TEST_CASE("two hosts in two network namespaces joined by a veth pair: data cross
   };
   // The consuming host first: the armband's filter waits (up to 60 s) for it to be discovered.
   ChildProcess c = launch(compute, "compute", "mfb", {});
-  for (int i = 0; i < 300 && read_file(dir + "/compute.log").find("features ready") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  REQUIRE_MESSAGE(read_file(dir + "/compute.log").find("features ready") != std::string::npos,
-                  read_file(dir + "/compute.log"));
+  REQUIRE_MESSAGE(hosts->wait_log("compute", "features ready"), read_file(dir + "/compute.log"));
   ChildProcess a = launch(armband, "armband", "mfa", {});
 
   const auto code_a = a.wait(150);

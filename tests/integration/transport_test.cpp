@@ -10,10 +10,10 @@
 #include <sstream>
 #include <thread>
 
-#include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "harness.hpp"
 
 using namespace myoflow::runtime;
 
@@ -109,10 +109,7 @@ void stall_through_publisher_exit(const std::string& transport) {
                                       "size=64k", "count=100", "rate_hz=250"};
   Peer sub = start(env, "sub", with({"role=sub", "stage_id=2"}, c));
   Peer pub = start(env, "pub", with({"role=pub", "stage_id=1"}, c));
-  const std::int64_t deadline = now_ns() + 20'000'000'000;
-  while (read_file(pub.log).find("has a subscriber") == std::string::npos && now_ns() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  REQUIRE_MESSAGE(now_ns() < deadline, read_file(pub.log));
+  REQUIRE_MESSAGE(myoflow::test::wait_for_text(pub.log, "has a subscriber", 20), read_file(pub.log));
   // Publishing takes 400 ms; the subscriber sleeps through all of it and through the publisher's end.
   sub.process.signal(SIGSTOP);
   std::this_thread::sleep_for(std::chrono::milliseconds(700));
