@@ -104,8 +104,7 @@ class DdsPublisher final : public detail::PublisherPort {
       free_.push_back(sample);
   }
   bool has_subscribers() noexcept override {
-    dds_publication_matched_status_t st{};
-    if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK || st.current_count == 0) {
+    if (matched_readers() == 0) {
       matched_since_ns_ = 0;
       return false;
     }
@@ -130,11 +129,13 @@ class DdsPublisher final : public detail::PublisherPort {
   // write (docs/transport.md).
   void drain() noexcept {
     if (!shared_memory_ || last_write_ns_ == 0) return;
-    while (now_ns() - last_write_ns_ < shm_drain_ns) {
-      dds_publication_matched_status_t st{};
-      if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK || st.current_count == 0) return;
+    while (now_ns() - last_write_ns_ < shm_drain_ns && matched_readers() > 0)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
+  }
+
+  std::uint32_t matched_readers() noexcept {
+    dds_publication_matched_status_t st{};
+    return dds_get_publication_matched_status(writer_, &st) == DDS_RETCODE_OK ? st.current_count : 0;
   }
 
   std::string topic_name_;
