@@ -1,19 +1,17 @@
-// myoflow-adapt: the background self-calibration of the online loop (DESIGN sections 1 and 6).
+// myoflow-adapt: the background self-calibration of the online loop (docs/selfcal.md).
 //
-//   myoflow-adapt source=<extract folder> model_file=<model.myom> store=<dir> policy=every:30 method=scadann
+//   myoflow-adapt source=<extract folder> model_file=<model.myom> store=<dir> policy=start:20,every:30
 //
 // Takes the session's unlabelled windows (`features`), the served predictions (`predictions`)
-// and the online pseudo-labels (`labels`, LabelSpans from myoflow-relabel); keeps them in an
-// append-only session store (<store>/session.log: every record with length and CRC-32, a restart
-// replays it, a torn last record is cut, a corrupted file is quarantined); and, by policy
-// (end: at the end of the stream; every:<s>: every <s> seconds of new data; command: when the
-// file <store>/adapt.now appears), adapts the model in service on a worker thread at a lower CPU
-// priority (nice), so the stage keeps consuming. The candidate must pass the guard (guard.hpp:
-// source validation accuracy against the served model and against the starting model of
-// model_file, pseudo-label agreement); a rejected one is kept in
-// <store>/rejected/ with its reason, an accepted one is saved as <store>/models/v<N>.myom (+ .adam)
-// and published on `model` as a ModelUpdate with the next version, for infer to swap in.
-// A restart resumes from the store and from the newest accepted model in <store>/models/.
+// and the online pseudo-labels (`labels`, LabelSpans from myoflow-relabel) and keeps them in an
+// append-only session store (adapt/online_session.hpp, adapt/store.hpp). At a new session it
+// serves, first, the calibration model with the session's batch-norm statistics (first_response_s
+// in), then by policy (adapt/policy.hpp) adaptations of the calibration model on the session so
+// far, on a worker thread at a lower CPU priority (adapt/online_adapter.hpp). Each candidate must
+// pass the guard (adapt/guard.hpp: the source bound and label-free evidence on the newest windows
+// of the session); a rejected one is kept in <store>/rejected/, an accepted one in <store>/models/
+// (adapt/model_store.hpp) and published on `model` as a ModelUpdate for infer to swap in.
+// A restart resumes from the store and serves the newest accepted model.
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -35,7 +33,10 @@
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/guard.hpp"
 #include "myoflow/adapt/live_input.hpp"
-#include "myoflow/adapt/methods.hpp"
+#include "myoflow/adapt/model_store.hpp"
+#include "myoflow/adapt/online_adapter.hpp"
+#include "myoflow/adapt/online_session.hpp"
+#include "myoflow/adapt/policy.hpp"
 #include "myoflow/adapt/store.hpp"
 #include "myoflow/features/feature_set.hpp"
 #include "myoflow/model/classifier.hpp"
@@ -69,9 +70,14 @@ std::vector<ParamSpec> specs() {
        "load model_file and the store's models even where another user could have written them (docs/reliability.md)"},
       {"store", "adapt-store", "directory of the session store, accepted models (models/) and rejected ones (rejected/)"},
       {"store_max_bytes", "0", "quota of the session store file; 0 = none (a full disk is reported the same way)"},
-      {"method", "scadann", "adaptation: scadann, dann, mv, adabn"},
-      {"policy", "end", "end (at end of stream), session (at the end of each session and of the stream), "
-                        "every:<seconds of new data>, or command (<store>/adapt.now appears)"},
+      {"method", "scadann", "adaptation: scadann, dann, mv, adabn (every one starts from model_file)"},
+      {"policy", "start:20,every:30", "within the served session: start:<s>,every:<s> or every:<s> (seconds of its data); "
+                                      "end (at end of stream); command (<store>/adapt.now appears); session (at the end "
+                                      "of each session, served on the next: for comparison)"},
+      {"first_response_s", "5", "seconds of a new session's data before the first response (the calibration model "
+                                "with batch-norm statistics of the session); 0 = none"},
+      {"hold_out", "0.2", "newest share of the session's windows kept from the method as the guard's evidence"},
+      {"target_bn", "true", "re-estimate a trained candidate's batch-norm statistics on the session"},
       {"min_windows", "100", "fewest session windows to adapt on"},
       {"max_epochs", "0", "epochs per training phase; 0 = the method's default"},
       {"patience", "0", "early-stopping patience; 0 = the method's default"},
@@ -82,6 +88,10 @@ std::vector<ParamSpec> specs() {
       {"guard_start_bound", "true", "also bound the drop against the starting model (false: only against the served one)"},
       {"guard_min_agreement", "0.5", "the candidate must agree with at least this share of the kept pseudo-labels"},
       {"guard_min_class_ratio", "0.5", "it must predict at least this share of the classes the current model predicts"},
+      {"guard_max_stability_drop", "0.05", "on the held-out session windows, the share the stability heuristic keeps "
+                                           "may fall by at most this below the served model's"},
+      {"guard_max_prior_increase", "0.1", "and the distance of the predicted class shares to the calibration prior "
+                                          "(total variation) may grow by at most this"},
       {"guard_val_fraction", "0.1", "share of the source held out (never trained on) for the guard"},
       {"threshold", "0.65", "scadann: stability threshold of its own relabelling (0.85 for 7 classes)"},
       {"window_s", "1.5", "scadann: stability window of its own relabelling"},
@@ -93,8 +103,6 @@ std::vector<ParamSpec> specs() {
   return s;
 }
 
-enum Rec : std::uint8_t { rec_feature = 1, rec_prediction = 2, rec_span = 3, rec_adaptation = 4, rec_session = 5 };
-
 // The labelled windows of a folder written by `myoflow extract`, as class indices of `classes`.
 adapt::Dataset load_source(const std::string& dir, const std::string& set, const std::vector<std::int32_t>& classes) {
   adapt::Extracted e = adapt::read_extracted(dir, set);
@@ -104,357 +112,112 @@ adapt::Dataset load_source(const std::string& dir, const std::string& set, const
   return d;
 }
 
-// The session: what the store holds, in memory.
-struct Session {
-  bool known = false;
-  std::uint32_t id = 0;
-  adapt::Examples target;
-  std::vector<std::uint64_t> windows;           // window_index per target row
-  std::map<std::uint64_t, std::size_t> row_of;  // window_index -> row
-  struct Span {
-    std::uint64_t first, last;
-    std::int32_t gesture;
-    std::uint32_t kind;
-  };
-  std::vector<Span> spans;
-  std::uint64_t predictions = 0;
-  std::uint64_t adapted_at = 0;  // rows at the last adaptation
-  std::uint64_t adaptations = 0;
-
-  void clear() { *this = Session{}; }
-  void add_window(std::uint64_t w, std::int32_t recording, const float* v, std::size_t n) {
-    if (row_of.contains(w)) return;  // a replayed duplicate
-    row_of[w] = windows.size();
-    windows.push_back(w);
-    target.recording.push_back(recording);
-    target.x.insert(target.x.end(), v, v + n);
-  }
-  // Class index per row from the spans applied in order (-1 = none or dropped).
-  std::vector<std::int32_t> pseudo() const {
-    std::vector<std::int32_t> out(windows.size(), -1);
-    for (const auto& s : spans)
-      for (auto it = row_of.lower_bound(s.first); it != row_of.end() && it->first <= s.last; ++it)
-        out[it->second] = s.kind == 2 ? -1 : s.gesture;
-    return out;
-  }
-};
-
-struct Job {
-  adapt::Examples target;
-  std::vector<std::int32_t> pseudo;
-  std::uint64_t version = 0;  // of the candidate
-  std::uint64_t rows = 0;
-  bool sabotage = false;
-};
-struct JobResult {
-  bool failed = false;
-  std::string error;
-  adapt::GuardVerdict verdict;
-  model::ModelFile candidate;
-  model::AdamState optimizer;
-  double seconds = 0;
-  std::string summary;
-};
-
-class Adapter {
- public:
-  // start_accuracy: the starting (calibration) model's accuracy on source_val; < 0 = not bounded.
-  Adapter(const Params& p, model::ModelFile current, std::string current_path, adapt::Dataset source_train,
-          adapt::Dataset source_val, double hop_s, double start_accuracy)
-      : p_(p), hop_s_(hop_s), start_accuracy_(start_accuracy), current_(std::move(current)),
-        current_path_(std::move(current_path)), source_train_(std::move(source_train)), source_val_(std::move(source_val)) {
-    guard_.max_drop = p.real("guard_max_drop");
-    guard_.min_agreement = p.real("guard_min_agreement");
-    guard_.min_class_ratio = p.real("guard_min_class_ratio");
-    adapt::check(guard_);
-    relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"), hop_s,
-                                           p.real("threshold"), true);  // refuse bad lengths now
-    method_ = p.str("method");
-    if (method_ != "scadann" && method_ != "dann" && method_ != "mv" && method_ != "adabn")
-      throw Error(Exit::usage, "method={} is not one of scadann, dann, mv, adabn", method_);
-  }
-  ~Adapter() {
-    abort_ = true;
-    if (thread_.joinable()) thread_.join();
-  }
-  bool busy() const { return thread_.joinable(); }
-  bool done() const { return done_.load(); }
-  const model::ModelFile& current() const { return current_; }
-  std::uint64_t version() const { return current_.meta.model_version; }
-
-  void start(Job job) {
-    done_ = false;
-    thread_ = std::thread([this, j = std::move(job)]() mutable { work(std::move(j)); });
-  }
-  JobResult collect() {
-    thread_.join();
-    done_ = false;
-    return std::move(result_);
-  }
-  void accept(const JobResult& r, const std::string& path) {
-    current_ = r.candidate;
-    current_path_ = path;
-  }
-  void abort() { abort_ = true; }
-  /// An earlier session's pseudo-labelled windows; only while no job runs.
-  void add_replay(adapt::Dataset d) {
-    if (d.size() > 0) replay_.push_back(std::move(d));
-  }
-  std::size_t replay_windows() const {
-    std::size_t n = 0;
-    for (const auto& d : replay_) n += d.size();
-    return n;
-  }
-
- private:
-  struct Aborted {};
-  void work(Job job) {
-    if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), static_cast<int>(p_.integer("nice"))) != 0)
-      log::warn("adaptation thread: setpriority failed: {}", std::strerror(errno));
-    JobResult r;
-    const std::int64_t t0 = now_ns();
-    try {
-      auto net = model::network_from_model_file(current_);
-      auto fit = [&](adapt::FitConfig f, std::shared_ptr<const model::AdamState> resume) {
-        if (p_.integer("max_epochs") > 0) f.max_epochs = static_cast<int>(p_.integer("max_epochs"));
-        if (p_.integer("patience") > 0) f.patience = static_cast<int>(p_.integer("patience"));
-        f.seed = static_cast<std::uint64_t>(p_.integer("seed"));
-        f.resume = std::move(resume);
-        const std::uint64_t v = job.version;
-        f.progress = [this, v](const adapt::Progress& pr) {
-          if (abort_) throw Aborted{};
-          log::info("adapting v{}: {} epoch {}/{} train {:.4f} val {:.4f} lr {:.2e} {:.1f} s", v, pr.phase, pr.epoch + 1,
-                    pr.max_epochs, pr.train_loss, pr.val_loss, pr.lr, pr.elapsed_s);
-        };
-        return f;
-      };
-      const auto resume = adapt::load_optimizer(current_path_);
-      if (method_ == "scadann") {
-        adapt::ScadannConfig c;
-        c.dann.fit = fit(c.dann.fit, resume);
-        c.fit = fit(c.fit, nullptr);
-        c.heuristic = relabel::stability_config_from_seconds(p_.real("window_s"), p_.real("max_unstable_s"),
-                                                             p_.real("look_back_s"), hop_s_, p_.real("threshold"), true);
-        const auto res = adapt::scadann(*net, source_train_, job.target, replay_, c);
-        r.optimizer = res.step3.best_epoch >= 0 ? res.step3.optimizer : res.dann.optimizer;
-        r.summary = fmt::format("dann {} epochs; {} of {} windows pseudo-labelled; step 3 {} epochs", res.dann.epochs,
-                                res.pseudo_labelled.size(), job.target.size(), res.step3.epochs);
-      } else if (method_ == "dann") {
-        adapt::DannConfig c;
-        c.fit = fit(c.fit, resume);
-        const auto res = adapt::dann(*net, source_train_, job.target, c);
-        r.optimizer = res.optimizer;
-        r.summary = fmt::format("dann {} epochs", res.epochs);
-      } else if (method_ == "mv") {
-        adapt::MvConfig c;
-        c.fit = fit(c.fit, resume);
-        const auto res = adapt::mv(*net, source_train_, job.target, c);
-        r.optimizer = res.optimizer;
-        r.summary = fmt::format("mv {} epochs", res.epochs);
-      } else {
-        adapt::adabn(*net, job.target);
-        r.summary = "batch-norm statistics re-estimated";
-      }
-      if (job.sabotage) {  // the test hook: a broken model the guard must refuse
-        for (const auto& name : net->parameter_names())
-          for (float& v : net->tensor_data(name)) v = 0.0f;
-        net->parameters_changed();
-        r.summary += "; then broken on purpose (fault hook)";
-      }
-      auto cur = model::network_from_model_file(current_);
-      auto m = adapt::measure_guard(*cur, *net, source_val_, job.target, job.pseudo);
-      m.start_source_accuracy = start_accuracy_;
-      r.verdict = adapt::judge(guard_, m);
-      model::ModelMeta meta = current_.meta;
-      meta.model_version = job.version;
-      meta.created_utc = model::utc_now_iso8601();
-      meta.training_data = fmt::format("{}; adapted online by {} on {} windows of the session", current_.meta.training_data,
-                                       method_, job.target.size());
-      r.candidate = model::to_model_file(*net, meta);
-    } catch (const Aborted&) {
-      r.failed = true;
-      r.error = "stopped";
-    } catch (const std::exception& e) {
-      r.failed = true;
-      r.error = e.what();
-    }
-    r.seconds = static_cast<double>(now_ns() - t0) / 1e9;
-    result_ = std::move(r);
-    done_ = true;
-  }
-
-  const Params& p_;
-  double hop_s_;
-  double start_accuracy_;
-  model::ModelFile current_;
-  std::string current_path_;
-  adapt::Dataset source_train_, source_val_;
-  std::vector<adapt::Dataset> replay_;
-  adapt::GuardConfig guard_;
-  std::string method_;
-  std::thread thread_;
-  std::atomic<bool> done_{false}, abort_{false};
-  JobResult result_;
-};
-
-// The newest v<N>.myom in dir, or "".
-std::string newest_model(const std::string& dir, std::uint64_t& version) {
-  std::string best;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return best;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string f = e.path().filename().string();
-    if (f.size() < 7 || f[0] != 'v' || !f.ends_with(".myom")) continue;
-    std::uint64_t v = 0;
-    const auto [p, err] = std::from_chars(f.data() + 1, f.data() + f.size() - 5, v);
-    if (err != std::errc() || p != f.data() + f.size() - 5) continue;
-    if (v > version) {
-      version = v;
-      best = e.path().string();
-    }
-  }
-  return best;
+// A ModelUpdate carrying `m`; false if no chunk could be loaned.
+bool publish(Node& node, Publisher<msg::ModelUpdate>& out, const std::vector<std::uint8_t>& bytes, std::uint64_t v) {
+  auto u = out.loan();
+  if (!u) return false;
+  start_trace(u->hdr, 0, now_ns(), -1, node.stage_id(), now_ns());
+  u->version = v;
+  u->architecture = 0;
+  u->byte_length = static_cast<std::uint32_t>(bytes.size());
+  std::memcpy(u->payload, bytes.data(), bytes.size());
+  u->crc32 = adapt::crc32_ieee(0, u->payload, u->byte_length);
+  u->reserved = 0;
+  std::move(u).publish();
+  return true;
 }
 
-// Rebuilds the session from one store record. Throws Error(data) for a record that does not fit.
-void apply_record(Session& session, std::uint8_t type, std::span<const std::uint8_t> b, std::size_t input_size) {
-  adapt::RecordReader r(b);
-  switch (type) {
-    case rec_session:
-      session.known = true;
-      session.id = r.get<std::uint32_t>();
-      break;
-    case rec_feature: {
-      const auto w = r.get<std::uint64_t>();
-      r.get<std::uint32_t>();
-      const auto rec = r.get<std::int32_t>();
-      const auto n = r.get<std::uint32_t>();
-      if (n != input_size) throw Error(Exit::data, "a stored window of {} values (the model reads {})", n, input_size);
-      std::vector<float> v(n);
-      r.get_floats(v.data(), n);
-      session.add_window(w, rec, v.data(), n);
-      break;
-    }
-    case rec_prediction:
-      ++session.predictions;
-      break;
-    case rec_span: {
-      Session::Span sp{};
-      sp.first = r.get<std::uint64_t>();
-      sp.last = r.get<std::uint64_t>();
-      sp.gesture = r.get<std::int32_t>();
-      sp.kind = r.get<std::uint32_t>();
-      session.spans.push_back(sp);
-      break;
-    }
-    case rec_adaptation:
-      session.adapted_at = r.get<std::uint64_t>();
-      ++session.adaptations;
-      break;
-    default:
-      break;
-  }
-}
-
-// An earlier session's windows with the pseudo-labels it was given online (dropped ones left out):
-// the replay side of SCADANN's step 3.
-adapt::Dataset pseudo_labelled(const Session& s, std::size_t classes) {
-  const auto labels = s.pseudo();
-  adapt::Dataset d;
-  d.example_size = s.target.example_size;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] < 0 || static_cast<std::size_t>(labels[i]) >= classes) continue;
-    d.x.insert(d.x.end(), s.target.example(i), s.target.example(i) + d.example_size);
-    d.y.push_back(labels[i]);
-    d.recording.push_back(s.target.recording[i]);
-  }
-  return d;
+adapt::OnlineConfig online_config(const Params& p, double hop_s) {
+  adapt::OnlineConfig c;
+  c.method = p.str("method");
+  c.max_epochs = static_cast<int>(p.integer("max_epochs"));
+  c.patience = static_cast<int>(p.integer("patience"));
+  c.seed = static_cast<std::uint64_t>(p.integer("seed"));
+  c.nice = static_cast<int>(p.integer("nice"));
+  c.heuristic = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"),
+                                                       hop_s, p.real("threshold"), true);
+  // The guard's stability measure: the same lengths without look-back (it counts kept windows).
+  c.evidence = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"),
+                                                      hop_s, p.real("threshold"), false);
+  c.guard.max_drop = p.real("guard_max_drop");
+  c.guard.min_agreement = p.real("guard_min_agreement");
+  c.guard.min_class_ratio = p.real("guard_min_class_ratio");
+  c.guard.max_stability_drop = p.real("guard_max_stability_drop");
+  c.guard.max_prior_increase = p.real("guard_max_prior_increase");
+  c.target_bn = p.flag("target_bn");
+  c.start_bound = p.flag("guard_start_bound");
+  return c;
 }
 
 void run(Node& node) {
   const Params& p = node.params();
   const std::string store_dir = p.str("store");
-  fs::create_directories(store_dir + "/models");
-  fs::create_directories(store_dir + "/rejected");
+  const adapt::ModelStore models(store_dir);
 
-  // The model in service: the newest accepted one in the store, else model=.
+  // The calibration model (model_file) is where every adaptation starts; the model in service is
+  // the newest accepted one in the store, else the calibration model.
   const model::Trust trust = p.flag("allow_untrusted_model") ? model::Trust::any : model::Trust::checked;
-  std::string model_path = p.str("model_file");
-  model::ModelFile start = model::load(model_path, trust);
-  const model::ModelFile calibration = start;  // the guard's fixed reference (drift across swaps and restarts)
-  std::uint64_t stored_version = start.meta.model_version;
-  if (const std::string newer = newest_model(store_dir + "/models", stored_version); !newer.empty()) {
-    log::info("resuming from the accepted model {} (v{}) instead of {} (v{})", newer, stored_version, model_path,
-              start.meta.model_version);
-    model_path = newer;
-    start = model::load(model_path, trust);
+  const std::string calibration_path = p.str("model_file");
+  const model::ModelFile calibration = model::load(calibration_path, trust);
+  model::ModelFile served = calibration;
+  std::uint64_t stored_version = calibration.meta.model_version;
+  if (const std::string newer = models.newest(stored_version); !newer.empty()) {
+    log::info("serving the accepted model {} (v{}) of the store; adaptations start from {} (v{})", newer, stored_version,
+              calibration_path, calibration.meta.model_version);
+    served = model::load(newer, trust);
+    if (served.meta.feature_set != calibration.meta.feature_set || served.meta.class_names != calibration.meta.class_names)
+      throw Error(Exit::data, "{} and the stored model {} differ in feature set or classes", calibration_path, newer);
   }
-  if (start.meta.architecture == "lda") throw Error(Exit::usage, "{} is an LDA; adaptation trains networks", model_path);
-  const std::vector<std::int32_t> classes = adapt::class_ids(start.meta);
-  const std::string set = start.meta.feature_set;
+  if (calibration.meta.architecture == "lda")
+    throw Error(Exit::usage, "{} is an LDA; adaptation trains networks", calibration_path);
+  const std::vector<std::int32_t> classes = adapt::class_ids(calibration.meta);
+  const std::string set = calibration.meta.feature_set;
   const std::uint32_t set_id = features::feature_set_id(set);
-  const double hop_s = start.meta.hop_ms > 0 ? start.meta.hop_ms / 1e3 : 0.05;
-  std::size_t input_size = 0;
-  {
-    auto net = model::network_from_model_file(start);
-    input_size = net->input_size();
-  }
+  const double hop_s = calibration.meta.hop_ms > 0 ? calibration.meta.hop_ms / 1e3 : 0.05;
+  const std::size_t input_size = model::network_from_model_file(calibration)->input_size();
   adapt::Dataset source = load_source(p.str("source"), set, classes);
   if (source.example_size != input_size)
     throw Error(Exit::data, "{}: windows of {} values, the model reads {}", p.str("source"), source.example_size, input_size);
   const auto split = model::split_indices(source.size(), p.real("guard_val_fraction"), static_cast<std::uint64_t>(p.integer("seed")));
   log::info("source {}: {} labelled windows ({} for adaptation, {} held out for the guard), {} classes",
             p.str("source"), source.size(), split.train.size(), split.validation.size(), classes.size());
-  adapt::Dataset source_val = adapt::select(source, split.validation);
-  double start_accuracy = -1;
-  if (p.flag("guard_start_bound")) {
-    if (calibration.meta.feature_set != set || calibration.meta.class_names != start.meta.class_names)
-      throw Error(Exit::data, "{} and the stored model {} differ in feature set or classes", p.str("model_file"), model_path);
-    auto net = model::network_from_model_file(calibration);
-    if (net->input_size() != input_size)
-      throw Error(Exit::data, "{} reads {} values, the stored model {} reads {}", p.str("model_file"), net->input_size(),
-                  model_path, input_size);
-    start_accuracy = adapt::source_accuracy(*net, source_val);
-    log::info("guard: the starting model {} (v{}) scores {:.2f} % on the held-out source; no candidate more than {:.2f} "
-              "points below it or below the served model is published",
-              p.str("model_file"), calibration.meta.model_version, 100 * start_accuracy, 100 * p.real("guard_max_drop"));
-  }
-  Adapter adapter(p, start, model_path, adapt::select(source, split.train), std::move(source_val), hop_s,
-                  start_accuracy);
+  adapt::OnlineConfig oc = online_config(p, hop_s);
+  adapt::OnlineAdapter adapter(oc, calibration, calibration_path, served, adapt::select(source, split.train),
+                               adapt::select(source, split.validation));
   source = adapt::Dataset{};
+  log::info("guard: the calibration model {} (v{}) scores {:.2f} % on the held-out source; no candidate more than {:.2f} "
+            "points below it or below the served model is published",
+            calibration_path, calibration.meta.model_version, 100 * adapter.start_accuracy(), 100 * p.real("guard_max_drop"));
 
-  // Policy.
-  const std::string policy = p.str("policy");
-  double every_s = 0;
-  if (policy.rfind("every:", 0) == 0) {
-    every_s = std::atof(policy.c_str() + 6);
-    if (!(every_s > 0)) throw Error(Exit::usage, "policy={}: every:<seconds> needs a positive number", policy);
-  } else if (policy != "end" && policy != "session" && policy != "command") {
-    throw Error(Exit::usage, "policy={} is not one of end, session, every:<seconds>, command", policy);
-  }
-  const auto every_rows = static_cast<std::uint64_t>(std::llround(every_s / hop_s));
+  const adapt::Policy policy = adapt::parse_policy(p.str("policy"));
   const auto min_windows = static_cast<std::uint64_t>(std::max<std::int64_t>(1, p.integer("min_windows")));
+  const double first_s = p.real("first_response_s");
+  if (!(first_s >= 0)) throw Error(Exit::usage, "first_response_s={} must be 0 (none) or a number of seconds", first_s);
+  const auto first_rows = static_cast<std::uint64_t>(std::llround(first_s / hop_s));
+  const double hold_out = p.real("hold_out");
+  if (!(hold_out >= 0 && hold_out < 1)) throw Error(Exit::usage, "hold_out={} must lie in [0, 1)", hold_out);
   const std::string fault = p.str("fault");
   if (fault != "none" && fault != "bad_model" && fault != "bad_first")
     throw Error(Exit::usage, "fault={} is not one of none, bad_model, bad_first", fault);
   const std::string trigger_file = store_dir + "/adapt.now";
+  log::info("policy {}; first response {} s after a new session's first window; newest {:.0f} % of the session held out "
+            "for the guard", policy.describe(), first_s, 100 * hold_out);
 
   // The session store: replay what an earlier run of this stage kept.
-  Session session;
-  auto on_record = [&](std::uint8_t type, std::span<const std::uint8_t> b) { apply_record(session, type, b, input_size); };
-  session.target.example_size = input_size;
+  adapt::OnlineSession session(input_size);
+  auto on_record = [&](std::uint8_t type, std::span<const std::uint8_t> b) { session.apply(type, b); };
   std::optional<adapt::SessionStore> store;
+  const auto quota = static_cast<std::uint64_t>(p.integer("store_max_bytes"));
   try {
-    store.emplace(store_dir + "/session.log", on_record, static_cast<std::uint64_t>(p.integer("store_max_bytes")));
+    store.emplace(store_dir + "/session.log", on_record, quota);
   } catch (const Error& e) {
     if (e.code() != Exit::data) throw;
     // A record that parses but does not fit this model: keep the file aside and start over.
     const std::string aside = store_dir + "/session.log.unusable-" + std::to_string(now_ns());
     fs::rename(store_dir + "/session.log", aside);
     log::error("session store does not fit this model ({}); moved to {}", e.what(), aside);
-    session = Session{};
-    session.target.example_size = input_size;
-    store.emplace(store_dir + "/session.log", on_record, static_cast<std::uint64_t>(p.integer("store_max_bytes")));
+    session.clear();
+    store.emplace(store_dir + "/session.log", on_record, quota);
   }
   {
     const auto& rep = store->report();
@@ -466,7 +229,7 @@ void run(Node& node) {
                               : std::string());
   }
 
-  // Earlier sessions (rotated store files): their pseudo-labelled windows join the source side.
+  // Earlier sessions (rotated store files): their pseudo-labelled windows join the replay side.
   {
     std::vector<std::string> earlier;
     for (const auto& e : fs::directory_iterator(store_dir)) {
@@ -475,17 +238,17 @@ void run(Node& node) {
     }
     std::sort(earlier.begin(), earlier.end());
     for (const auto& path : earlier) {
-      Session old;
-      old.target.example_size = input_size;
+      adapt::OnlineSession old(input_size);
       try {
-        adapt::SessionStore s(path, [&](std::uint8_t t, std::span<const std::uint8_t> b) { apply_record(old, t, b, input_size); });
+        adapt::SessionStore s(path, [&](std::uint8_t t, std::span<const std::uint8_t> b) { old.apply(t, b); });
       } catch (const Error& e) {
         log::warn("earlier session {} not used: {}", path, e.what());
         continue;
       }
-      adapter.add_replay(pseudo_labelled(old, classes.size()));
-      log::info("earlier session {} ({}): {} windows, {} pseudo-labelled join the source side", old.id, path,
-                old.windows.size(), pseudo_labelled(old, classes.size()).size());
+      adapt::Dataset d = old.pseudo_labelled(classes.size());
+      log::info("earlier session {} ({}): {} windows, {} pseudo-labelled join the replay side", old.id, path,
+                old.windows.size(), d.size());
+      adapter.add_replay(std::move(d));
     }
   }
 
@@ -512,39 +275,55 @@ void run(Node& node) {
   };
   std::int64_t next_sync = now_ns() + 1'000'000'000;
   std::vector<adapt::Dataset> pending_replay;  // finished sessions, for the replay side once no job runs
+  std::int64_t session_start_ns = now_ns();    // wall clock of the session's first window in this run
 
   // One line per adaptation for the end-of-stream summary on stdout (the launcher's <node>.out).
   std::vector<std::string> outcomes;
   std::string job_what;  // of the running job: what triggered it, on how many windows
-  auto start_job = [&](const char* why) {
-    if (adapter.busy() || session.windows.size() < min_windows) return false;
+  std::uint32_t job_session = 0;
+  auto start_job = [&](const char* why, adapt::OnlineJob::Kind kind) {
+    const std::uint64_t need = kind == adapt::OnlineJob::Kind::first_response ? 1 : min_windows;
+    if (adapter.busy() || session.windows.size() < need) return false;
     for (auto& d : pending_replay) adapter.add_replay(std::move(d));
     pending_replay.clear();
-    Job job;
-    job.target = session.target;
-    job.pseudo = session.pseudo();
-    // Class index per pseudo-label: spans carry the class index the model predicted.
+    adapt::OnlineJob job;
+    job.kind = kind;
     job.version = adapter.version() + 1;
     job.rows = session.windows.size();
+    const bool first = kind == adapt::OnlineJob::Kind::first_response;
+    // The newest share of the session is the guard's evidence; the method never sees it.
+    const std::size_t held = first ? 0 : static_cast<std::size_t>(std::floor(hold_out * static_cast<double>(job.rows)));
+    const std::size_t train_rows = job.rows - held;
+    job.train = session.rows(0, train_rows);
+    job.held_out = first ? job.train : session.rows(train_rows, job.rows);
+    auto pseudo = session.pseudo();
+    pseudo.resize(train_rows);
+    job.pseudo = std::move(pseudo);
     // bad_first: the session's first adaptation, counted in the store, so a restart does not repeat it.
-    job.sabotage = fault == "bad_model" || (fault == "bad_first" && session.adaptations == 0);
+    job.sabotage = !first && (fault == "bad_model" || (fault == "bad_first" && session.adaptations == 0));
     ++jobs;
-    ++session.adaptations;
-    session.adapted_at = job.rows;
-    adapt::RecordWriter w;
-    w.put<std::uint64_t>(job.rows).put<std::uint64_t>(job.version);
-    put(rec_adaptation, w);
-    log::info("adaptation {} ({}): {} on {} windows of session {} ({} pseudo-labelled online), {} replayed windows of "
-              "earlier sessions, candidate v{}", jobs, why, p.str("method"), job.rows, session.id,
+    if (first) {
+      session.first_response_at = job.rows;
+      put(adapt::record_first_response, adapt::adaptation_record(job.rows, job.version));
+    } else {
+      ++session.adaptations;
+      session.adapted_at = job.rows;
+      put(adapt::record_adaptation, adapt::adaptation_record(job.rows, job.version));
+    }
+    log::info("{} {} ({}): {} on {} windows of session {} ({} held out for the guard; {} pseudo-labelled online), {} "
+              "replayed windows of earlier sessions, candidate v{}, {:.1f} s after the session's first window",
+              first ? "first response" : "adaptation", jobs, why, first ? "adabn" : p.str("method"), train_rows, session.id,
+              job.held_out.size() == job.train.size() && first ? 0 : job.held_out.size(),
               std::count_if(job.pseudo.begin(), job.pseudo.end(), [](std::int32_t v) { return v >= 0; }),
-              adapter.replay_windows(), job.version);
-    job_what = fmt::format("{} on {} windows", why, job.rows);
+              adapter.replay_windows(), job.version, static_cast<double>(now_ns() - session_start_ns) / 1e9);
+    job_what = fmt::format("session {}: {} on {} windows", session.id, why, job.rows);
+    job_session = session.id;
     adapter.start(std::move(job));
     return true;
   };
 
   auto finish_job = [&] {
-    JobResult r = adapter.collect();
+    adapt::OnlineResult r = adapter.collect();
     if (r.failed) {
       ++failed;
       log::error("adaptation failed after {:.1f} s: {}; v{} keeps serving", r.seconds, r.error, adapter.version());
@@ -554,15 +333,12 @@ void run(Node& node) {
     const std::uint64_t v = r.candidate.meta.model_version;
     if (!r.verdict.accepted) {
       ++rejected;
-      const std::string base = fmt::format("{}/rejected/v{}-{}", store_dir, v, now_ns());
-      model::save(r.candidate, base + ".myom");
-      std::ofstream(base + ".reason.txt") << r.verdict.reason << "\n" << r.summary << "\n";
+      const std::string base = models.save_rejected(r.candidate, r.verdict.reason, r.summary);
       log::warn("guard rejected candidate v{} after {:.1f} s ({}): {}; kept as {}.myom, v{} keeps serving", v, r.seconds,
                 r.summary, r.verdict.reason, base, adapter.version());
       outcomes.push_back(fmt::format("{}: v{} rejected after {:.1f} s: {}", job_what, v, r.seconds, r.verdict.reason));
       return;
     }
-    const std::string path = fmt::format("{}/models/v{}.myom", store_dir, v);
     const std::vector<std::uint8_t> bytes = model::serialize(r.candidate);
     if (bytes.size() > sizeof(msg::ModelUpdate{}.payload)) {
       ++rejected;
@@ -570,27 +346,20 @@ void run(Node& node) {
                  sizeof(msg::ModelUpdate{}.payload));
       return;
     }
-    model::save(r.candidate, path);
-    if (!r.optimizer.m.empty()) adapt::save_optimizer(path, r.optimizer);
-    adapter.accept(r, path);
+    const std::string path = models.save_accepted(r.candidate, r.optimizer);
+    adapter.accept(r);
     ++accepted;
-    auto u = model_out.loan();
-    if (!u) {
+    const bool subscribed = model_out.has_subscribers();
+    if (!publish(node, model_out, bytes, v)) {
       log::error("no shared-memory chunk for ModelUpdate v{}; it is saved as {} and loads on the next start", v, path);
       return;
     }
-    start_trace(u->hdr, 0, now_ns(), -1, node.stage_id(), now_ns());
-    u->version = v;
-    u->architecture = 0;
-    u->byte_length = static_cast<std::uint32_t>(bytes.size());
-    std::memcpy(u->payload, bytes.data(), bytes.size());
-    u->crc32 = adapt::crc32_ieee(0, u->payload, u->byte_length);
-    u->reserved = 0;
-    const bool subscribed = model_out.has_subscribers();
-    std::move(u).publish();
-    log::info("published model v{} ({} bytes) after {:.1f} s ({}): {}{}", v, bytes.size(), r.seconds, r.summary,
-              r.verdict.reason, subscribed ? "" : " -- no subscriber now: it loads on the next start");
-    outcomes.push_back(fmt::format("{}: v{} published after {:.1f} s: {}{}", job_what, v, r.seconds, r.verdict.reason,
+    const double since = static_cast<double>(now_ns() - session_start_ns) / 1e9;
+    log::info("published model v{} ({} bytes) after {:.1f} s, {:.1f} s after session {}'s first window ({}): {}{}", v,
+              bytes.size(), r.seconds, since, job_session, r.summary, r.verdict.reason,
+              subscribed ? "" : " -- no subscriber now: it loads on the next start");
+    outcomes.push_back(fmt::format("{}: v{} published after {:.1f} s ({:.1f} s into the session): {}{}", job_what, v,
+                                   r.seconds, since, r.verdict.reason,
                                    subscribed ? "" : " (no subscriber: it serves from the next start)"));
   };
 
@@ -637,37 +406,37 @@ void run(Node& node) {
         continue;
       }
       if (session.known && f->hdr.session_id != session.id) {
-        if (adapter.busy()) finish_job();  // the old session's adaptation ends first
-        if (policy == "session") {
-          // Adapt on the day that ended, in the background while the next one streams; its
-          // pseudo-labels join the source side once that adaptation is over.
-          start_job("end of session");
+        if (policy.kind == adapt::Policy::Kind::session) {
+          // The old policy, kept to measure against: adapt on the day that ended, in the
+          // background while the next one streams (it then serves a donning it never saw).
+          if (adapter.busy()) finish_job();
+          start_job("end of session", adapt::OnlineJob::Kind::adaptation);
+        } else if (adapter.busy()) {
+          // What it adapts is for the session that ended: it must not serve the new one.
+          adapter.abort();
+          finish_job();
         }
         const std::string done = fmt::format("{}/session-{}.log", store_dir, session.id);
-        log::info("new session {} (was {}): the store of the last one is kept as {}", f->hdr.session_id, session.id, done);
+        log::info("new session {} (was {}): the store of the last one is kept as {}; serving v{} until the first response",
+                  f->hdr.session_id, session.id, done, adapter.version());
         try {
           if (store) store->rotate(done);
         } catch (const Error& e) {
           log::error("{}", e.what());
         }
-        pending_replay.push_back(pseudo_labelled(session, classes.size()));
+        pending_replay.push_back(session.pseudo_labelled(classes.size()));
         session.clear();
-        session.target.example_size = input_size;
         run_offset = 0;  // a new session numbers its windows afresh
       }
       if (!session.known) {
         session.known = true;
         session.id = f->hdr.session_id;
-        adapt::RecordWriter w;
-        w.put<std::uint32_t>(session.id);
-        put(rec_session, w);
+        session_start_ns = now_ns();
+        put(adapt::record_session, adapt::session_record(session.id));
       }
       const std::uint64_t wi = window_of(f->window_index, true);
-      adapt::RecordWriter w;
-      w.put<std::uint64_t>(wi).put<std::uint32_t>(f->hdr.session_id)
-          .put<std::int32_t>(static_cast<std::int32_t>(f->hdr.recording_id)).put<std::uint32_t>(f->n_values)
-          .put_floats(f->values, f->n_values);
-      put(rec_feature, w);
+      put(adapt::record_window, adapt::window_record(wi, f->hdr.session_id, static_cast<std::int32_t>(f->hdr.recording_id),
+                                                     f->values, f->n_values));
       session.add_window(wi, static_cast<std::int32_t>(f->hdr.recording_id), f->values, f->n_values);
     }
     while (auto pr = predictions_in.take()) {
@@ -681,10 +450,8 @@ void run(Node& node) {
           infer_compute[busy].record(last_entry.t_out_ns - last_entry.t_in_ns);
         }
       }
-      adapt::RecordWriter w;
-      w.put<std::uint64_t>(window_of(pr->window_index)).put<std::uint64_t>(pr->model_version).put<std::int32_t>(pr->gesture)
-          .put<std::uint32_t>(pr->n_classes).put_floats(pr->probabilities, std::min(pr->n_classes, msg::max_classes));
-      put(rec_prediction, w);
+      put(adapt::record_prediction, adapt::prediction_record(window_of(pr->window_index), pr->model_version, pr->gesture,
+                                                             pr->probabilities, std::min(pr->n_classes, msg::max_classes)));
       ++session.predictions;
     }
     while (auto s = labels_in.take()) {
@@ -699,10 +466,7 @@ void run(Node& node) {
         continue;
       }
       const std::uint64_t first = window_of(s->first_window), last = window_of(s->last_window);
-      adapt::RecordWriter w;
-      w.put<std::uint64_t>(first).put<std::uint64_t>(last).put<std::int32_t>(s->gesture)
-          .put<std::uint32_t>(s->kind).put<std::uint64_t>(s->model_version);
-      put(rec_span, w);
+      put(adapt::record_span, adapt::span_record(first, last, s->gesture, s->kind, s->model_version));
       session.spans.push_back({first, last, s->gesture, s->kind});
     }
     if (store && now_ns() >= next_sync) {
@@ -719,8 +483,8 @@ void run(Node& node) {
         if (!node.running()) adapter.abort();
         finish_job();
       }
-      if ((policy == "end" || policy == "session") && node.running()) {
-        if (start_job("end of stream")) {
+      if ((policy.kind == adapt::Policy::Kind::end || policy.kind == adapt::Policy::Kind::session) && node.running()) {
+        if (start_job("end of stream", adapt::OnlineJob::Kind::adaptation)) {
           while (!adapter.done() && node.running()) node.wait(50'000'000);
           if (!node.running()) adapter.abort();
           finish_job();
@@ -731,11 +495,17 @@ void run(Node& node) {
       }
       break;
     }
-    if (every_rows > 0 && session.windows.size() >= session.adapted_at + every_rows) start_job("every");
-    if (policy == "command" && fs::exists(trigger_file)) {
+    const std::uint64_t rows = session.windows.size();
+    if (first_rows > 0 && session.first_response_at == 0 && rows >= first_rows) {
+      start_job("first response", adapt::OnlineJob::Kind::first_response);
+    } else if (policy.due(rows, session.adapted_at, hop_s) && (first_rows == 0 || session.first_response_at > 0)) {
+      start_job("within the session", adapt::OnlineJob::Kind::adaptation);
+    }
+    if (policy.kind == adapt::Policy::Kind::command && fs::exists(trigger_file)) {
       std::error_code ec;
       fs::remove(trigger_file, ec);
-      if (!start_job("command")) log::warn("adapt.now: an adaptation is running or too few windows; ignored");
+      if (!start_job("command", adapt::OnlineJob::Kind::adaptation))
+        log::warn("adapt.now: an adaptation is running or too few windows; ignored");
     }
   }
   if (adapter.busy()) {

@@ -9,7 +9,8 @@
 // the served and the static predictions are compared window by window, per served version,
 // against the ground truth the stream carries, beside the per-stage latency report.
 // --cross-day does the same across days: the bundled Kanoga subject's day 1 labelled, days 2 and
-// 3 (the armband put back on in other placements) unlabelled, one adaptation at each day's end.
+// 3 (the armband put back on in other placements) unlabelled; each day gets a first response
+// within seconds and adaptations within the day, each from the calibration model.
 
 #include <unistd.h>
 
@@ -79,9 +80,10 @@ Profile profile_of(const DemoOptions& o) {
     p = {"bundled:?split=train", "bundled:?split=test", "every:60", "x10", 5, true, {}, {}, {}, {}};
   } else {
     const std::string k = "kanoga:" + bundled_kanoga_root() + "?subject=1&day=";
-    // x4: a day streams in 12 s, so the model adapted on day 2 (a few seconds of training) serves
-    // most of day 3.
-    p = {k + "1", k + "2,3&order=shuffled", "session", "x4", 30, false, {"--filter", "none"},
+    // x4: a day (48 s of data) streams in 12 s. Each day is a new donning: the first response
+    // (the calibration model with the day's batch-norm statistics) serves after 5 s of its data,
+    // then SCADANN adapts the calibration model on the day so far, after 15 s and every 15 s.
+    p = {k + "1", k + "2,3&order=shuffled", "start:15,every:15", "x4", 30, false, {"--filter", "none"},
          {{"filter", "none"}, {"window_ms", "150"}, {"hop_ms", "50"}},
          {{"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}},
          {{"min_windows", "200"}, {"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}}};

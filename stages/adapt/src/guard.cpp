@@ -42,6 +42,10 @@ void check(const GuardConfig& cfg) {
     throw Error(Exit::usage, "guard_max_drop is {}; it must lie in [0, 1] (0.05 = 5 points of accuracy)", cfg.max_drop);
   if (!(cfg.min_agreement >= 0.0 && cfg.min_agreement <= 1.0))
     throw Error(Exit::usage, "guard_min_agreement is {}; it must lie in [0, 1]", cfg.min_agreement);
+  if (!(cfg.max_stability_drop >= 0.0 && cfg.max_stability_drop <= 1.0))
+    throw Error(Exit::usage, "guard_max_stability_drop is {}; it must lie in [0, 1]", cfg.max_stability_drop);
+  if (!(cfg.max_prior_increase >= 0.0 && cfg.max_prior_increase <= 1.0))
+    throw Error(Exit::usage, "guard_max_prior_increase is {}; it must lie in [0, 1]", cfg.max_prior_increase);
   if (!(cfg.min_class_ratio >= 0.0 && cfg.min_class_ratio <= 1.0))
     throw Error(Exit::usage, "guard_min_class_ratio is {}; it must lie in [0, 1]", cfg.min_class_ratio);
 }
@@ -61,6 +65,19 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
     failed.push_back(fmt::format("source validation accuracy is {:.2f} points below the starting model's {:.2f} % "
                                  "(at most {:.2f} allowed: drift across swaps)",
                                  100 * drift, 100 * m.start_source_accuracy, 100 * cfg.max_drop));
+  if (m.target) {
+    const auto& a = m.served_target;
+    const auto& b = m.candidate_target;
+    if (!b.finite) failed.push_back("the candidate's outputs on the session's held-out windows are not all finite");
+    if (b.stability < a.stability - cfg.max_stability_drop)
+      failed.push_back(fmt::format("on the {} held-out windows of the session the heuristic keeps {:.2f} % of its "
+                                   "predictions against {:.2f} % of the served model's (at most {:.2f} points less allowed)",
+                                   b.windows, 100 * b.stability, 100 * a.stability, 100 * cfg.max_stability_drop));
+    if (b.prior_distance > a.prior_distance + cfg.max_prior_increase)
+      failed.push_back(fmt::format("its predicted class shares on the held-out windows are {:.3f} from the calibration "
+                                   "prior against {:.3f} for the served model (at most {:.3f} more allowed)",
+                                   b.prior_distance, a.prior_distance, cfg.max_prior_increase));
+  }
   const bool enough = m.pseudo_kept >= std::max<std::size_t>(cfg.min_pseudo, 1);
   if (enough && m.agreement < cfg.min_agreement)
     failed.push_back(fmt::format("it agrees with {:.2f} % of the {} kept pseudo-labels (at least {:.2f} % needed)",
@@ -78,14 +95,68 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       "over {} kept windows; {} -> {} classes predicted",
       100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, m.source_windows, start, 100 * m.agreement,
       100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
+  const std::string numbers_all =
+      m.target ? numbers + fmt::format("; held-out session windows {}: kept by the heuristic {:.2f} % -> {:.2f} %, "
+                                       "distance to the class prior {:.3f} -> {:.3f}, entropy {:.3f} -> {:.3f}",
+                                       m.candidate_target.windows, 100 * m.served_target.stability,
+                                       100 * m.candidate_target.stability, m.served_target.prior_distance,
+                                       m.candidate_target.prior_distance, m.served_target.entropy,
+                                       m.candidate_target.entropy)
+               : numbers;
   if (v.accepted) {
-    v.reason = "accepted: " + numbers;
+    v.reason = "accepted: " + numbers_all;
   } else {
     v.reason = "rejected: ";
     for (std::size_t i = 0; i < failed.size(); ++i) v.reason += (i ? "; " : "") + failed[i];
-    v.reason += " (" + numbers + ")";
+    v.reason += " (" + numbers_all + ")";
   }
   return v;
+}
+
+TargetEvidence measure_target(model::Network& net, const Examples& windows, const relabel::StabilityConfig& heuristic,
+                              std::span<const double> prior) {
+  const std::size_t k = net.n_classes(), n = windows.size();
+  if (!prior.empty() && prior.size() != k)
+    throw Error(Exit::software, "guard: a class prior of {} values for {} classes", prior.size(), k);
+  TargetEvidence t;
+  t.windows = n;
+  if (n == 0) return t;
+  std::vector<float> probs(n * k);
+  constexpr std::size_t batch = 256;
+  for (std::size_t a = 0; a < n; a += batch) net.predict(windows.example(a), std::min(batch, n - a), probs.data() + a * k);
+  std::vector<double> share(k, 0.0);
+  t.argmax.resize(n);
+  double entropy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* row = probs.data() + i * k;
+    std::size_t best = 0;
+    for (std::size_t c = 0; c < k; ++c) {
+      if (!std::isfinite(row[c])) t.finite = false;
+      if (row[c] > row[best]) best = c;
+      if (row[c] > 0) entropy -= static_cast<double>(row[c]) * std::log(static_cast<double>(row[c]));
+    }
+    t.argmax[i] = static_cast<std::int32_t>(best);
+    share[best] += 1.0 / static_cast<double>(n);
+  }
+  if (!t.finite) return t;  // the heuristic's medians need finite rows
+  t.entropy = k > 1 ? entropy / static_cast<double>(n) / std::log(static_cast<double>(k)) : 0.0;
+  t.classes = static_cast<std::size_t>(std::count_if(share.begin(), share.end(), [](double s) { return s > 0; }));
+  for (std::size_t c = 0; c < k; ++c)
+    t.prior_distance += 0.5 * std::abs(share[c] - (prior.empty() ? 1.0 / static_cast<double>(k) : prior[c]));
+  const auto kept = relabel::stability_labels(probs.data(), n, k, heuristic);
+  t.stability = static_cast<double>(std::count_if(kept.begin(), kept.end(), [](std::int32_t v) { return v >= 0; })) /
+                static_cast<double>(n);
+  return t;
+}
+
+std::vector<double> class_prior(const Dataset& d, std::size_t classes) {
+  std::vector<double> p(classes, 0.0);
+  for (const auto y : d.y)
+    if (y >= 0 && static_cast<std::size_t>(y) < classes) p[static_cast<std::size_t>(y)] += 1.0;
+  double total = 0;
+  for (double v : p) total += v;
+  for (double& v : p) v = total > 0 ? v / total : 1.0 / static_cast<double>(classes);
+  return p;
 }
 
 double source_accuracy(model::Network& net, const Dataset& d) {

@@ -208,3 +208,66 @@ TEST_CASE("adapt guard source_accuracy is the accuracy measure_guard reports for
   CHECK(source_accuracy(*a, val) > 0.9);
   CHECK(source_accuracy(*a, Dataset{}) == 0.0);
 }
+
+TEST_CASE("adapt guard target evidence: a model that holds its predictions and the class prior passes, one that flickers or collapses does not") {
+  const Dataset source = blobs(60, 1);
+  model::TsdDnnConfig c;
+  c.n_inputs = k_in;
+  c.n_classes = k_classes;
+  c.seed = 3;
+  model::TsdDnn net(c);
+  FitConfig f = fit_config(32);
+  f.max_epochs = 30;
+  f.lr = 0.01;
+  train_supervised(net, source, f);
+  // A session in time order: each class held for 40 windows, twice.
+  Dataset session;
+  session.example_size = k_in;
+  {
+    const Dataset pool = blobs(80, 5);
+    for (std::size_t rep = 0; rep < 2; ++rep)
+      for (std::size_t cl = 0; cl < k_classes; ++cl)
+        for (std::size_t w = 0; w < 40; ++w) {
+          const std::size_t i = cl * 80 + rep * 40 + w;
+          session.x.insert(session.x.end(), pool.example(i), pool.example(i) + k_in);
+          session.y.push_back(static_cast<std::int32_t>(cl));
+          session.recording.push_back(0);
+        }
+  }
+  const auto prior = class_prior(source, k_classes);
+  CHECK(prior[0] == doctest::Approx(1.0 / 3));
+  const auto heuristic = relabel::stability_config_from_seconds(0.5, 1, 0.25, 0.05, 0.65, false);
+  const TargetEvidence good = measure_target(net, session, heuristic, prior);
+  CHECK(good.windows == session.size());
+  CHECK(good.finite);
+  CHECK(good.classes == k_classes);
+  CHECK(good.stability > 0.9);
+  CHECK(good.prior_distance < 0.1);
+
+  // A collapsed model: every output on one class.
+  model::TsdDnn collapsed(c);
+  for (const auto& name : collapsed.parameter_names())
+    for (float& v : collapsed.tensor_data(name)) v = 0.0f;
+  collapsed.parameters_changed();
+  const TargetEvidence bad = measure_target(collapsed, session, heuristic, prior);
+  CHECK(bad.classes == 1);
+  CHECK(bad.prior_distance > 0.6);
+
+  GuardMeasures m;
+  m.current_source_accuracy = m.candidate_source_accuracy = 0.9;
+  m.target = true;
+  m.served_target = good;
+  m.candidate_target = good;
+  CHECK(judge(GuardConfig{}, m).accepted);
+  m.candidate_target = bad;
+  const auto v = judge(GuardConfig{}, m);
+  CHECK_FALSE(v.accepted);
+  CHECK(v.reason.find("class prior") != std::string::npos);
+  // A flickering model: the heuristic keeps few of its windows.
+  m.candidate_target = good;
+  m.candidate_target.stability = good.stability - 0.2;
+  const auto w = judge(GuardConfig{}, m);
+  CHECK_FALSE(w.accepted);
+  CHECK(w.reason.find("heuristic keeps") != std::string::npos);
+  CHECK_THROWS_AS(measure_target(net, session, heuristic, std::vector<double>{1.0}), Error);
+}

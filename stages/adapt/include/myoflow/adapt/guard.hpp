@@ -9,7 +9,14 @@
 //     the candidate must agree with their pseudo-labels on at least min_agreement of them, and
 //     it must still predict at least min_class_ratio of the classes the current model predicts
 //     there (an adaptation that collapses onto a few classes fails this);
-//   - every output must be finite.
+//   - every output must be finite;
+//   - on the session being served (target evidence, when the caller gives held-out windows: the
+//     newest of the session, which the adaptation did not see), the candidate must not be worse
+//     than the served model by more than a margin on label-free evidence: the share of windows
+//     the stability heuristic keeps on its softmax sequence (a model that fits the donning holds
+//     its prediction through a held gesture), and the distance of its predicted class shares
+//     from the calibration session's class prior (a model that has collapsed or swapped classes
+//     drifts from it). docs/selfcal.md "The guard" gives the evidence for both.
 // A verdict names each failed test with its numbers (kept on disk beside a rejected model).
 
 #include <cstddef>
@@ -20,6 +27,7 @@
 
 #include "myoflow/adapt/dataset.hpp"
 #include "myoflow/model/network.hpp"
+#include "myoflow/relabel/stability.hpp"
 
 namespace myoflow::adapt {
 
@@ -28,7 +36,30 @@ struct GuardConfig {
   double min_agreement = 0.5;     // with the kept pseudo-labels
   double min_class_ratio = 0.5;   // classes predicted on the target: candidate / current
   std::size_t min_pseudo = 1;     // fewer kept pseudo-labels: the agreement tests are skipped
+  // Target evidence (used when GuardMeasures::target is set): how much worse than the served
+  // model the candidate may be on the held-out windows of the session.
+  double max_stability_drop = 0.05;  // share of windows the heuristic keeps, absolute
+  double max_prior_increase = 0.10;  // total-variation distance to the calibration class prior
 };
+
+/// Label-free evidence of one model on windows of the served session.
+struct TargetEvidence {
+  std::size_t windows = 0;
+  double stability = 0;       // share of the windows the stability heuristic keeps
+  double prior_distance = 0;  // total variation between predicted class shares and the prior, in [0, 1]
+  double entropy = 0;         // mean entropy of the softmax, in units of log(classes), in [0, 1]
+  std::size_t classes = 0;    // distinct argmax classes
+  bool finite = true;
+  std::vector<std::int32_t> argmax;  // per window
+};
+
+/// Evaluates `net` (eval mode) on `windows` in time order. prior: the calibration session's
+/// class shares (one per class, summing to 1); empty = uniform.
+TargetEvidence measure_target(model::Network& net, const Examples& windows, const relabel::StabilityConfig& heuristic,
+                              std::span<const double> prior = {});
+
+/// Class shares of labelled windows (the calibration prior), one per class.
+std::vector<double> class_prior(const Dataset& d, std::size_t classes);
 
 /// What the guard looks at; measure_guard() fills it from two networks.
 struct GuardMeasures {
@@ -41,6 +72,8 @@ struct GuardMeasures {
   std::size_t pseudo_kept = 0;
   std::size_t current_classes = 0, candidate_classes = 0;  // distinct argmax classes on the target
   bool finite = true;
+  bool target = false;                       // the target evidence below was measured
+  TargetEvidence served_target, candidate_target;
 };
 
 struct GuardVerdict {

@@ -21,6 +21,7 @@
 // and carries on without storing. sync() is fdatasync. Not thread-safe.
 
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <span>
 #include <string>
@@ -89,17 +90,19 @@ class SessionStore {
 /// A small little-endian writer/reader for record payloads.
 class RecordWriter {
  public:
-  template <class T> RecordWriter& put(const T& v) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
-    bytes.insert(bytes.end(), p, p + sizeof v);
-    return *this;
-  }
-  RecordWriter& put_floats(const float* v, std::size_t n) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(v);
-    bytes.insert(bytes.end(), p, p + n * sizeof(float));
-    return *this;
-  }
+  template <class T> RecordWriter& put(const T& v) { return append(&v, sizeof v); }
+  RecordWriter& put_floats(const float* v, std::size_t n) { return append(v, n * sizeof(float)); }
   std::vector<std::uint8_t> bytes;
+
+ private:
+  // resize + memcpy: GCC 12 misreads insert() into a new vector as an overflow (-Wstringop-overflow).
+  RecordWriter& append(const void* p, std::size_t n) {
+    if (n == 0) return *this;
+    const std::size_t at = bytes.size();
+    bytes.resize(at + n);
+    std::memcpy(bytes.data() + at, p, n);
+    return *this;
+  }
 };
 
 class RecordReader {

@@ -1,0 +1,118 @@
+#pragma once
+// The adapt stage's worker: one adaptation at a time on a background thread at a lower CPU
+// priority, so the stage keeps taking messages while it trains (docs/selfcal.md).
+//
+// What a job adapts, and from where (issue 15: adapt to the session being served):
+//   - every job starts from the CALIBRATION model (model_file, with its Adam state), never from
+//     a model adapted on another donning; earlier sessions join through the replay side only
+//     (their windows with the pseudo-labels they were given online);
+//   - a first response is AdaBN of the calibration model on the session's first windows: no
+//     training, so it serves within seconds of a new donning;
+//   - an adaptation runs the stage's method on the session's windows so far, less the newest
+//     `hold_out` share, which the guard keeps as label-free evidence on this session.
+// Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
+// (weights judged with batch-norm statistics of the source, since each donning has its own) and
+// the target evidence on the held-out windows. The candidate is not published here; the stage
+// does that with the result.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "myoflow/adapt/dataset.hpp"
+#include "myoflow/adapt/guard.hpp"
+#include "myoflow/model/adam.hpp"
+#include "myoflow/model/model_file.hpp"
+#include "myoflow/relabel/stability.hpp"
+
+namespace myoflow::adapt {
+
+struct OnlineConfig {
+  std::string method = "scadann";  // scadann, dann, mv, adabn
+  int max_epochs = 0;              // 0: the method's default
+  int patience = 0;
+  std::uint64_t seed = 1;
+  int nice = 10;                      // of the worker thread
+  relabel::StabilityConfig heuristic;  // scadann's own relabelling (step 2)
+  relabel::StabilityConfig evidence;   // the guard's stability measure on held-out windows
+  GuardConfig guard;
+  bool start_bound = true;  // also bound the source accuracy against the calibration model
+  bool target_bn = true;  // re-estimate a trained candidate's batch-norm statistics on the session
+};
+
+/// The method names an OnlineConfig accepts.
+const std::vector<std::string>& online_methods();
+
+struct OnlineJob {
+  enum class Kind { first_response, adaptation };
+  Kind kind = Kind::adaptation;
+  Examples train;                   // the session's windows the method sees
+  Examples held_out;                // the newest windows, for the guard only (first response: = train)
+  std::vector<std::int32_t> pseudo;  // online pseudo-label per train row (-1 none)
+  std::uint64_t version = 0;        // of the candidate
+  std::uint64_t rows = 0;           // session windows when it started
+  bool sabotage = false;            // test hook: the candidate is broken on purpose
+};
+
+struct OnlineResult {
+  bool failed = false;
+  std::string error;
+  GuardVerdict verdict;
+  GuardMeasures measures;
+  model::ModelFile candidate;
+  model::AdamState optimizer;
+  double seconds = 0;
+  std::string summary;
+};
+
+class OnlineAdapter {
+ public:
+  /// calibration_path: where the calibration model was read (its optimiser <path>.adam is
+  /// resumed). served: the model in service now (the calibration model or a stored one).
+  OnlineAdapter(OnlineConfig cfg, model::ModelFile calibration, std::string calibration_path, model::ModelFile served,
+                Dataset source_train, Dataset source_val);
+  ~OnlineAdapter();
+  OnlineAdapter(const OnlineAdapter&) = delete;
+  OnlineAdapter& operator=(const OnlineAdapter&) = delete;
+
+  bool busy() const { return thread_.joinable(); }
+  bool done() const { return done_.load(); }
+  const model::ModelFile& served() const { return served_; }
+  std::uint64_t version() const { return served_.meta.model_version; }
+  /// The calibration model's accuracy on the held-out source (batch-norm of the source).
+  double start_accuracy() const { return start_accuracy_; }
+  std::size_t source_windows() const { return source_train_.size() + source_val_.size(); }
+
+  void start(OnlineJob job);
+  /// Waits for the running job and returns its result.
+  OnlineResult collect();
+  /// The candidate of `r` is now served.
+  void accept(const OnlineResult& r) { served_ = r.candidate; }
+  /// The running job stops at its next epoch (its result is failed, "stopped").
+  void abort() { abort_ = true; }
+  /// An earlier session's pseudo-labelled windows join the replay side; only while no job runs.
+  void add_replay(Dataset d);
+  std::size_t replay_windows() const;
+
+ private:
+  struct Aborted {};
+  void work(OnlineJob job);
+  double source_accuracy_own_bn(const model::ModelFile& m) const;
+
+  OnlineConfig cfg_;
+  model::ModelFile calibration_;
+  std::string calibration_path_;
+  model::ModelFile served_;
+  Dataset source_train_, source_val_;
+  std::vector<Dataset> replay_;
+  std::vector<double> prior_;
+  double start_accuracy_ = -1;
+  std::thread thread_;
+  std::atomic<bool> done_{false}, abort_{false};
+  OnlineResult result_;
+};
+
+}  // namespace myoflow::adapt

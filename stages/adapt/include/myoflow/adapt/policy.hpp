@@ -1,0 +1,34 @@
+#pragma once
+// When the adapt stage adapts (docs/selfcal.md "Policies"). Parsed once at setup from the
+// stage's `policy` parameter:
+//
+//   end                       once, when the stream ends
+//   session                   at the end of each session (served on the next: for comparison only)
+//   every:<s>                 within the session: after <s> seconds of its data, then every <s>
+//   start:<s>,every:<e>       within the session: after <s> seconds of its data, then every <e>
+//   command                   when the file <store>/adapt.now appears
+//
+// Seconds are seconds of data (windows x hop), so a fast replay adapts as often per window as a
+// real-time one. Every within-session adaptation starts from the calibration model.
+
+#include <cstdint>
+#include <string>
+
+namespace myoflow::adapt {
+
+struct Policy {
+  enum class Kind { end, session, within, command };
+  Kind kind = Kind::end;
+  double start_s = 0;  // within: first adaptation after this much of the session's data
+  double every_s = 0;  // within: then every this much new data
+
+  /// Whether an adaptation is due with `rows` windows of the session, the last one at
+  /// `adapted_at` rows (0 = none yet in this session). Only `within` is ever due by count.
+  bool due(std::uint64_t rows, std::uint64_t adapted_at, double hop_s) const;
+  std::string describe() const;
+};
+
+/// Throws Error(usage) naming the text and what is accepted.
+Policy parse_policy(const std::string& text);
+
+}  // namespace myoflow::adapt

@@ -1,0 +1,189 @@
+// The adapt stage's worker (online_adapter.hpp).
+
+#include "myoflow/adapt/online_adapter.hpp"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "myoflow/adapt/methods.hpp"
+#include "myoflow/adapt/train.hpp"
+#include "myoflow/model/classifier.hpp"
+#include "myoflow/runtime/clock.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+
+namespace myoflow::adapt {
+namespace {
+
+Examples concat_examples(const Examples& a, const Examples& b) {
+  Examples e = a;
+  e.x.insert(e.x.end(), b.x.begin(), b.x.end());
+  e.recording.insert(e.recording.end(), b.recording.begin(), b.recording.end());
+  return e;
+}
+
+}  // namespace
+
+const std::vector<std::string>& online_methods() {
+  static const std::vector<std::string> names = {"scadann", "dann", "mv", "adabn"};
+  return names;
+}
+
+OnlineAdapter::OnlineAdapter(OnlineConfig cfg, model::ModelFile calibration, std::string calibration_path,
+                             model::ModelFile served, Dataset source_train, Dataset source_val)
+    : cfg_(std::move(cfg)), calibration_(std::move(calibration)), calibration_path_(std::move(calibration_path)),
+      served_(std::move(served)), source_train_(std::move(source_train)), source_val_(std::move(source_val)) {
+  check(cfg_.guard);
+  const auto& m = online_methods();
+  if (std::find(m.begin(), m.end(), cfg_.method) == m.end())
+    throw Error(Exit::usage, "method={} is not one of {}", cfg_.method, fmt::join(m, ", "));
+  relabel::check_config(cfg_.heuristic);
+  relabel::check_config(cfg_.evidence);
+  prior_ = class_prior(source_train_, calibration_.meta.n_classes());
+  start_accuracy_ = source_accuracy_own_bn(calibration_);
+}
+
+OnlineAdapter::~OnlineAdapter() {
+  abort_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+void OnlineAdapter::start(OnlineJob job) {
+  done_ = false;
+  abort_ = false;
+  thread_ = std::thread([this, j = std::move(job)]() mutable { work(std::move(j)); });
+}
+
+OnlineResult OnlineAdapter::collect() {
+  thread_.join();
+  done_ = false;
+  return std::move(result_);
+}
+
+void OnlineAdapter::add_replay(Dataset d) {
+  if (d.size() > 0) replay_.push_back(std::move(d));
+}
+
+std::size_t OnlineAdapter::replay_windows() const {
+  std::size_t n = 0;
+  for (const auto& d : replay_) n += d.size();
+  return n;
+}
+
+// A donning's batch-norm statistics belong to it: a model's weights are judged on the source
+// with the source's statistics, so that target statistics alone never count as forgetting.
+double OnlineAdapter::source_accuracy_own_bn(const model::ModelFile& m) const {
+  auto net = model::network_from_model_file(m);
+  if (source_train_.size() > 0) adabn(*net, source_train_);
+  return source_accuracy(*net, source_val_);
+}
+
+void OnlineAdapter::work(OnlineJob job) {
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), cfg_.nice) != 0)
+    log::warn("adaptation thread: setpriority failed: {}", std::strerror(errno));
+  OnlineResult r;
+  const std::int64_t t0 = runtime::now_ns();
+  try {
+    auto net = model::network_from_model_file(calibration_);
+    const std::uint64_t v = job.version;
+    auto fit = [&](FitConfig f, std::shared_ptr<const model::AdamState> resume) {
+      if (cfg_.max_epochs > 0) f.max_epochs = cfg_.max_epochs;
+      if (cfg_.patience > 0) f.patience = cfg_.patience;
+      f.seed = cfg_.seed;
+      f.resume = std::move(resume);
+      f.progress = [this, v](const Progress& pr) {
+        if (abort_) throw Aborted{};
+        log::info("adapting v{}: {} epoch {}/{} train {:.4f} val {:.4f} lr {:.2e} {:.1f} s", v, pr.phase, pr.epoch + 1,
+                  pr.max_epochs, pr.train_loss, pr.val_loss, pr.lr, pr.elapsed_s);
+      };
+      return f;
+    };
+    const bool first = job.kind == OnlineJob::Kind::first_response;
+    if (first || cfg_.method == "adabn") {
+      adabn(*net, job.train);
+      r.summary = fmt::format("the calibration model with batch-norm statistics of {} session windows", job.train.size());
+    } else {
+      const auto resume = load_optimizer(calibration_path_);
+      if (cfg_.method == "scadann") {
+        ScadannConfig c;
+        c.dann.fit = fit(c.dann.fit, resume);
+        c.fit = fit(c.fit, nullptr);
+        c.heuristic = cfg_.heuristic;
+        const auto res = scadann(*net, source_train_, job.train, replay_, c);
+        r.optimizer = res.step3.best_epoch >= 0 ? res.step3.optimizer : res.dann.optimizer;
+        r.summary = fmt::format("scadann from the calibration model: dann {} epochs; {} of {} windows pseudo-labelled; "
+                                "step 3 {} epochs with {} replayed windows",
+                                res.dann.epochs, res.pseudo_labelled.size(), job.train.size(), res.step3.epochs,
+                                replay_windows());
+      } else if (cfg_.method == "dann") {
+        DannConfig c;
+        c.fit = fit(c.fit, resume);
+        const auto res = dann(*net, source_train_, job.train, c);
+        r.optimizer = res.optimizer;
+        r.summary = fmt::format("dann from the calibration model: {} epochs", res.epochs);
+      } else {
+        MvConfig c;
+        c.fit = fit(c.fit, resume);
+        const auto res = mv(*net, source_train_, job.train, c);
+        r.optimizer = res.optimizer;
+        r.summary = fmt::format("mv from the calibration model: {} epochs", res.epochs);
+      }
+      if (cfg_.target_bn) {
+        adabn(*net, job.train);
+        r.summary += "; batch-norm statistics of the session";
+      }
+    }
+    if (job.sabotage) {  // the test hook: a broken model the guard must refuse
+      for (const auto& name : net->parameter_names())
+        for (float& x : net->tensor_data(name)) x = 0.0f;
+      net->parameters_changed();
+      r.summary += "; then broken on purpose (fault hook)";
+    }
+    model::ModelMeta meta = calibration_.meta;
+    meta.model_version = job.version;
+    meta.created_utc = model::utc_now_iso8601();
+    meta.training_data = fmt::format("{}; adapted online ({}) on {} windows of the session", calibration_.meta.training_data,
+                                     first ? "first response: adabn" : cfg_.method, job.train.size());
+    r.candidate = model::to_model_file(*net, meta);
+
+    auto served = model::network_from_model_file(served_);
+    // A first response is judged without the online pseudo-labels: the model that made them
+    // served another donning, so agreeing with them is no evidence on this one.
+    const std::vector<std::int32_t> none(first ? job.train.size() : 0, -1);
+    GuardMeasures m = measure_guard(*served, *net, source_val_, job.train, first ? none : job.pseudo);
+    m.current_source_accuracy = source_accuracy_own_bn(served_);
+    m.candidate_source_accuracy = source_accuracy_own_bn(r.candidate);
+    m.start_source_accuracy = cfg_.start_bound ? start_accuracy_ : -1;
+    if (job.held_out.size() > 0) {
+      // Stability on the windows the method did not see; class shares over the whole session
+      // so far, since a few seconds hold only a few gestures and their shares say nothing.
+      m.target = true;
+      const Examples all = first ? job.train : concat_examples(job.train, job.held_out);
+      m.served_target = measure_target(*served, job.held_out, cfg_.evidence, prior_);
+      m.candidate_target = measure_target(*net, job.held_out, cfg_.evidence, prior_);
+      m.served_target.prior_distance = measure_target(*served, all, cfg_.evidence, prior_).prior_distance;
+      m.candidate_target.prior_distance = measure_target(*net, all, cfg_.evidence, prior_).prior_distance;
+      m.served_target.argmax.clear();
+      m.candidate_target.argmax.clear();
+    }
+    r.verdict = judge(cfg_.guard, m);
+    r.measures = m;
+  } catch (const Aborted&) {
+    r.failed = true;
+    r.error = "stopped";
+  } catch (const std::exception& e) {
+    r.failed = true;
+    r.error = e.what();
+  }
+  r.seconds = static_cast<double>(runtime::now_ns() - t0) / 1e9;
+  result_ = std::move(r);
+  done_ = true;
+}
+
+}  // namespace myoflow::adapt
