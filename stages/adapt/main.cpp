@@ -76,6 +76,7 @@ std::vector<ParamSpec> specs() {
                                       "of each session, served on the next: for comparison)"},
       {"first_response_s", "5", "seconds of a new session's data before the first response (the calibration model "
                                 "with batch-norm statistics of the session); 0 = none"},
+      {"reset_on_session", "true", "at a new session, serve the calibration model again until the first response"},
       {"hold_out", "0.2", "newest share of the session's windows kept from the method as the guard's evidence"},
       {"target_bn", "true", "re-estimate a trained candidate's batch-norm statistics on the session"},
       {"min_windows", "100", "fewest session windows to adapt on"},
@@ -88,8 +89,8 @@ std::vector<ParamSpec> specs() {
       {"guard_start_bound", "true", "also bound the drop against the starting model (false: only against the served one)"},
       {"guard_min_agreement", "0.5", "the candidate must agree with at least this share of the kept pseudo-labels"},
       {"guard_min_class_ratio", "0.5", "it must predict at least this share of the classes the current model predicts"},
-      {"guard_max_stability_drop", "0.05", "on the held-out session windows, the share the stability heuristic keeps "
-                                           "may fall by at most this below the served model's"},
+      {"guard_max_stability_drop", "1", "on the held-out session windows, the share the stability heuristic keeps "
+                                           "may fall by at most this below the served model's (1: measured, not used; docs/selfcal.md)"},
       {"guard_max_prior_increase", "0.1", "and the distance of the predicted class shares to the calibration prior "
                                           "(total variation) may grow by at most this"},
       {"guard_val_fraction", "0.1", "share of the source held out (never trained on) for the guard"},
@@ -281,6 +282,8 @@ void run(Node& node) {
   std::vector<std::string> outcomes;
   std::string job_what;  // of the running job: what triggered it, on how many windows
   std::uint32_t job_session = 0;
+  bool job_first = false;
+  bool adapted_serves = false;  // an adapted (not first-response) model of this session serves
   auto start_job = [&](const char* why, adapt::OnlineJob::Kind kind) {
     const std::uint64_t need = kind == adapt::OnlineJob::Kind::first_response ? 1 : min_windows;
     if (adapter.busy() || session.windows.size() < need) return false;
@@ -318,6 +321,7 @@ void run(Node& node) {
               adapter.replay_windows(), job.version, static_cast<double>(now_ns() - session_start_ns) / 1e9);
     job_what = fmt::format("session {}: {} on {} windows", session.id, why, job.rows);
     job_session = session.id;
+    job_first = first;
     adapter.start(std::move(job));
     return true;
   };
@@ -349,6 +353,7 @@ void run(Node& node) {
     const std::string path = models.save_accepted(r.candidate, r.optimizer);
     adapter.accept(r);
     ++accepted;
+    if (!job_first && job_session == session.id) adapted_serves = true;
     const bool subscribed = model_out.has_subscribers();
     if (!publish(node, model_out, bytes, v)) {
       log::error("no shared-memory chunk for ModelUpdate v{}; it is saved as {} and loads on the next start", v, path);
@@ -426,6 +431,18 @@ void run(Node& node) {
         }
         pending_replay.push_back(session.pseudo_labelled(classes.size()));
         session.clear();
+        adapted_serves = false;
+        if (p.flag("reset_on_session") && !adapter.serves_calibration()) {
+          // A model adapted to the last donning serves this one worst of all (docs/selfcal.md).
+          const model::ModelFile& m = adapter.serve_calibration();
+          const auto bytes = model::serialize(m);
+          const std::string path = models.save_accepted(m, model::AdamState{});
+          const bool sent = bytes.size() <= sizeof(msg::ModelUpdate{}.payload) && publish(node, model_out, bytes, m.meta.model_version);
+          log::info("new session: the calibration model serves again as v{} ({}) until the first response", m.meta.model_version,
+                    sent ? "published" : "saved as " + path + ", not sent");
+          outcomes.push_back(fmt::format("session {}: new session: the calibration model serves again as v{}",
+                                         f->hdr.session_id, m.meta.model_version));
+        }
         run_offset = 0;  // a new session numbers its windows afresh
       }
       if (!session.known) {
@@ -496,8 +513,12 @@ void run(Node& node) {
       break;
     }
     const std::uint64_t rows = session.windows.size();
-    if (first_rows > 0 && session.first_response_at == 0 && rows >= first_rows) {
-      start_job("first response", adapt::OnlineJob::Kind::first_response);
+    // The first response's statistics come from the few gestures of the first seconds; until an
+    // adapted model serves, they are estimated again each time the session has doubled.
+    const std::uint64_t first_due = session.first_response_at == 0 ? first_rows : 2 * session.first_response_at;
+    if (first_rows > 0 && !adapted_serves && rows >= first_due && !adapter.busy()) {
+      start_job(session.first_response_at == 0 ? "first response" : "first response again",
+                adapt::OnlineJob::Kind::first_response);
     } else if (policy.due(rows, session.adapted_at, hop_s) && (first_rows == 0 || session.first_response_at > 0)) {
       start_job("within the session", adapt::OnlineJob::Kind::adaptation);
     }

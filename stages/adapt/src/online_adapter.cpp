@@ -46,6 +46,8 @@ OnlineAdapter::OnlineAdapter(OnlineConfig cfg, model::ModelFile calibration, std
   relabel::check_config(cfg_.heuristic);
   relabel::check_config(cfg_.evidence);
   prior_ = class_prior(source_train_, calibration_.meta.n_classes());
+  serving_calibration_ = served_.tensors.size() == calibration_.tensors.size() &&
+                         served_.meta.training_data == calibration_.meta.training_data;
   start_accuracy_ = source_accuracy_own_bn(calibration_);
 }
 
@@ -64,6 +66,15 @@ OnlineResult OnlineAdapter::collect() {
   thread_.join();
   done_ = false;
   return std::move(result_);
+}
+
+const model::ModelFile& OnlineAdapter::serve_calibration() {
+  const std::uint64_t v = served_.meta.model_version + 1;
+  served_ = calibration_;
+  served_.meta.model_version = v;
+  served_.meta.created_utc = model::utc_now_iso8601();
+  serving_calibration_ = true;
+  return served_;
 }
 
 void OnlineAdapter::add_replay(Dataset d) {

@@ -38,7 +38,9 @@ struct GuardConfig {
   std::size_t min_pseudo = 1;     // fewer kept pseudo-labels: the agreement tests are skipped
   // Target evidence (used when GuardMeasures::target is set): how much worse than the served
   // model the candidate may be on the held-out windows of the session.
-  double max_stability_drop = 0.05;  // share of windows the heuristic keeps, absolute
+  // Share of windows the heuristic keeps, absolute. 1: reported, never refuses (the default of
+  // the stage: on the bundled days it refused candidates that gained 20 points, see docs/selfcal.md).
+  double max_stability_drop = 0.05;
   double max_prior_increase = 0.10;  // total-variation distance to the calibration class prior
 };
 

@@ -90,7 +90,15 @@ class OnlineAdapter {
   /// Waits for the running job and returns its result.
   OnlineResult collect();
   /// The candidate of `r` is now served.
-  void accept(const OnlineResult& r) { served_ = r.candidate; }
+  void accept(const OnlineResult& r) {
+    served_ = r.candidate;
+    serving_calibration_ = false;
+  }
+  /// A new donning: the calibration model, as the next version, is what serves until the first
+  /// response (a model adapted to another donning is no better a guess). Only while no job runs.
+  const model::ModelFile& serve_calibration();
+  /// Whether the served weights and statistics are the calibration model's.
+  bool serves_calibration() const { return serving_calibration_; }
   /// The running job stops at its next epoch (its result is failed, "stopped").
   void abort() { abort_ = true; }
   /// An earlier session's pseudo-labelled windows join the replay side; only while no job runs.
@@ -110,6 +118,7 @@ class OnlineAdapter {
   std::vector<Dataset> replay_;
   std::vector<double> prior_;
   double start_accuracy_ = -1;
+  bool serving_calibration_ = false;
   std::thread thread_;
   std::atomic<bool> done_{false}, abort_{false};
   OnlineResult result_;
