@@ -282,6 +282,7 @@ void run(Node& node) {
   std::vector<std::string> outcomes;
   std::string job_what;  // of the running job: what triggered it, on how many windows
   std::uint32_t job_session = 0;
+  std::uint64_t first_responses = 0, adaptations_started = 0;
   bool job_first = false;
   bool adapted_serves = false;  // an adapted (not first-response) model of this session serves
   auto start_job = [&](const char* why, adapt::OnlineJob::Kind kind) {
@@ -313,10 +314,11 @@ void run(Node& node) {
       session.adapted_at = job.rows;
       put(adapt::record_adaptation, adapt::adaptation_record(job.rows, job.version));
     }
-    log::info("{} {} ({}): {} on {} windows of session {} ({} held out for the guard; {} pseudo-labelled online), {} "
-              "replayed windows of earlier sessions, candidate v{}, {:.1f} s after the session's first window",
-              first ? "first response" : "adaptation", jobs, why, first ? "adabn" : p.str("method"), train_rows, session.id,
-              job.held_out.size() == job.train.size() && first ? 0 : job.held_out.size(),
+    const std::uint64_t nth = first ? ++first_responses : ++adaptations_started;
+    log::info("{} {} ({}): {} on {} windows of session {} (the newest {} held out for the guard; {} pseudo-labelled "
+              "online), {} replayed windows of earlier sessions, candidate v{}, {:.1f} s after the session's first window",
+              first ? "first response" : "adaptation", nth, why, first ? "adabn" : p.str("method"), job.rows, session.id,
+              first ? 0 : job.held_out.size(),
               std::count_if(job.pseudo.begin(), job.pseudo.end(), [](std::int32_t v) { return v >= 0; }),
               adapter.replay_windows(), job.version, static_cast<double>(now_ns() - session_start_ns) / 1e9);
     job_what = fmt::format("session {}: {} on {} windows", session.id, why, job.rows);
@@ -520,7 +522,7 @@ void run(Node& node) {
       start_job(session.first_response_at == 0 ? "first response" : "first response again",
                 adapt::OnlineJob::Kind::first_response);
     } else if (policy.due(rows, session.adapted_at, hop_s) && (first_rows == 0 || session.first_response_at > 0)) {
-      start_job("within the session", adapt::OnlineJob::Kind::adaptation);
+      start_job("every", adapt::OnlineJob::Kind::adaptation);
     }
     if (policy.kind == adapt::Policy::Kind::command && fs::exists(trigger_file)) {
       std::error_code ec;

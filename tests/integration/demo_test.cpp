@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <regex>
 
 #include "myoflow/runtime/process.hpp"
 
@@ -70,10 +71,23 @@ TEST_CASE("myoflow demo --cross-day calibrates on the bundled Kanoga day 1 and a
   CHECK(out.find("hop      ingest -> features") != std::string::npos);
   CHECK(out.find("session 2: 896 windows") != std::string::npos);
   CHECK(out.find("session 3: 896 windows") != std::string::npos);
-  // One adaptation at the end of each day; the first is published while day 3 streams (it is
-  // swapped in if it arrives before the day ends, which depends on the machine's load).
-  CHECK(out.find("adapt: 2 adaptations (2 published") != std::string::npos);
-  CHECK(out.find("end of session on 896 windows: v2 published") != std::string::npos);
+  // Each day is a new donning: the calibration model serves it again (day 3), a first response
+  // (its batch-norm statistics from the day's first 5 s) is published within seconds of its data,
+  // then an adaptation of the calibration model on the day so far, all while the day streams.
+  CHECK(out.find("session 3: new session: the calibration model serves again as v") != std::string::npos);
+  for (const std::string day : {"2", "3"}) {
+    INFO("session " << day);
+    CHECK(out.find("session " + day + ": first response on 100 windows: v") != std::string::npos);
+    CHECK(out.find("session " + day + ": every on 300 windows: v") != std::string::npos);
+    CHECK(std::regex_search(out, std::regex("session " + day + ": first response on 100 windows: v\\d+ published")));
+  }
+  // Versions served on day 3 are day 3's own: the row of the model adapted on day 2, if any,
+  // holds only the windows that went by before the calibration model arrived.
+  const std::regex day3_rows(R"(\n  session 3 v(\d+)\s+(\d+)\s)");
+  std::size_t day3 = 0;
+  for (auto it = std::sregex_iterator(out.begin(), out.end(), day3_rows); it != std::sregex_iterator(); ++it)
+    day3 += std::stoul((*it)[2]);
+  CHECK(day3 == 896);
   CHECK(out.find("\n  session 2 v1 (start) ") != std::string::npos);
   CHECK(out.find("\n  session 3 ") != std::string::npos);
   CHECK(out.find("without a static twin") == std::string::npos);

@@ -87,7 +87,8 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
                           "--max-epochs", "20", "--out", dir + "/m.myom"});
   run_tool(dir, "extract", {"extract", "--source", "bundled:?split=train", "--features", "tsd", "--out", dir + "/src"});
   const std::string store = dir + "/store";
-  const std::vector<std::string> common = {"source=" + dir + "/src", "model_file=" + dir + "/m.myom", "store=" + store};
+  const std::vector<std::string> common = {"source=" + dir + "/src", "model_file=" + dir + "/m.myom", "store=" + store,
+                                           "first_response_s=0"};
 
   // The graph, with the first candidate broken on purpose (fault=bad_first): the guard must refuse it.
   ChildProcess::Options o;
@@ -97,7 +98,9 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
       {bin("myoflow"), "launch", std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/selfcal.yaml", "--work-dir",
        dir + "/work", "--quiet", "adapt.source=" + dir + "/src", "adapt.model_file=" + dir + "/m.myom",
        "adapt.store=" + store, "infer.model_file=" + dir + "/m.myom", "relabel.dump=" + dir + "/relabel",
-       "adapt.fault=bad_first", "adapt.policy=every:60", "adapt.max_epochs=5", "ingest.pace=x10",
+       // No first response here: this case holds the guard's refusal, the kill and the resume on
+       // the first trained candidate (the cross-day demo test holds the first response).
+       "adapt.fault=bad_first", "adapt.policy=every:60", "adapt.first_response_s=0", "adapt.max_epochs=5", "ingest.pace=x10",
        // A genuine 5-epoch candidate can lose a few points of source accuracy, more or less
        // depending on which windows had arrived when it started; the guard's refusal is tested
        // with the broken candidate, so the bound here only has to let a real one through.
