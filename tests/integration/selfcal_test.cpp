@@ -187,7 +187,7 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
   std::vector<std::string> on_command = common;
   on_command.insert(on_command.end(), {"policy=command", "max_epochs=2"});
   const std::string resumed = adapt_alone(dir, "adapt-resumed", on_command, "after ");  // "published ... after" / "rejected ... after"
-  CHECK(resumed.find("resuming from the accepted model") != std::string::npos);
+  CHECK(resumed.find("serving the accepted model") != std::string::npos);
   CHECK(resumed.find(", resumed; torn tail cut") != std::string::npos);
   const auto resumed_windows = std::stoul(find(resumed, R"(records \((\d+) windows)"));
   // All it had (but a torn last one); those that went by while it was killed are not among them.
