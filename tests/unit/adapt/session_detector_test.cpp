@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <optional>
@@ -65,12 +66,17 @@ std::string kanoga_day(const std::string& root, int subject, int day) {
 
 const std::string bundled_kanoga = std::string(MYOFLOW_SOURCE_DIR) + "/data/bundled/kanoga";
 
-/// The windows at which the detector declares a change over the concatenated streams.
-std::vector<std::uint64_t> detections(SessionDetector& det, const std::vector<const Features*>& days) {
+/// The windows at which the detector declares a change over the concatenated streams; the
+/// largest score it saw, if asked.
+std::vector<std::uint64_t> detections(SessionDetector& det, const std::vector<const Features*>& days, double* max_score = nullptr) {
   std::vector<std::uint64_t> at;
+  double top = 0;
   for (const Features* f : days)
-    for (std::size_t w = 0; w < f->windows(); ++w)
+    for (std::size_t w = 0; w < f->windows(); ++w) {
       if (auto c = det.push(std::span<const float>(f->values).subspan(w * f->dims, f->dims))) at.push_back(c->window);
+      if (std::isfinite(det.last_score())) top = std::max(top, det.last_score());
+    }
+  if (max_score != nullptr) *max_score = top;
   return at;
 }
 
@@ -117,7 +123,9 @@ TEST_CASE("session detector: no change is declared over the bundled 3DC test blo
   REQUIRE(train.dims == 385);
   REQUIRE(test.windows() == 4096);
   SessionDetector det(cfg, calibrate(cfg, train.values, train.dims));
-  CHECK(detections(det, {&test}).empty());
+  double top = 0;
+  CHECK(detections(det, {&test}, &top).empty());
+  MESSAGE("largest score " << top << ": " << top / det.threshold() << " of the threshold " << det.threshold());
   CHECK(det.windows() == 4096);
 }
 
@@ -129,7 +137,9 @@ TEST_CASE("session detector: no change is declared within any single bundled Kan
     CAPTURE(day);
     const Features f = day == 1 ? d1 : tsd_features(kanoga_day(bundled_kanoga, 1, day), false);
     SessionDetector det(cfg, cal);
-    CHECK(detections(det, {&f}).empty());
+    double top = 0;
+    CHECK(detections(det, {&f}, &top).empty());
+    MESSAGE("day " << day << ": largest score " << top / det.threshold() << " of the threshold");
   }
 }
 
@@ -217,12 +227,29 @@ TEST_CASE("session detector: a bad configuration or calibration is refused with 
 
 // The long-term evaluation (docs/selfcal.md, "Sessions without an id"): skipped unless
 // MYOFLOW_LONGTERM names the Kanoga 2020 root (e.g. ../shared/data/longterm-myo-kanoga2020).
+// Each subject: calibrated on day 1, days 1..30 streamed back to back (29 re-donnings). A
+// declaration counts for a day if it is the first within test_s + reference_s of its start;
+// any other is a false alarm. MYOFLOW_SESSION_FACTOR overrides threshold_factor (a sweep).
 TEST_CASE("session detector: long-term Kanoga evaluation, days 1-30 of subjects 1-3 concatenated (MYOFLOW_LONGTERM)") {
   const char* root = std::getenv("MYOFLOW_LONGTERM");
   if (root == nullptr || *root == '\0') return;
-  const SessionDetectorConfig cfg;
-  const int days = std::getenv("MYOFLOW_LONGTERM_DAYS") ? std::atoi(std::getenv("MYOFLOW_LONGTERM_DAYS")) : 30;
-  std::size_t boundaries = 0, hits = 0, false_alarms = 0, windows = 0;
+  SessionDetectorConfig cfg;
+  if (const char* f = std::getenv("MYOFLOW_SESSION_FACTOR")) cfg.threshold_factor = std::atof(f);
+  const int days = 30;
+  // day_placement.csv: "day,placement" (N, I, O), a header line first.
+  std::vector<char> placement(days + 1, '?');
+  {
+    std::FILE* pf = std::fopen((std::string(root) + "/day_placement.csv").c_str(), "r");
+    REQUIRE(pf != nullptr);
+    char line[64];
+    while (std::fgets(line, sizeof line, pf) != nullptr) {
+      int day = 0;
+      char p = 0;
+      if (std::sscanf(line, "%d,%c", &day, &p) == 2 && day >= 1 && day <= days) placement[static_cast<std::size_t>(day)] = p;
+    }
+    std::fclose(pf);
+  }
+  std::size_t boundaries = 0, hits = 0, false_alarms = 0, windows = 0, moved = 0, moved_hits = 0;
   std::vector<double> delays;
   for (int subject = 1; subject <= 3; ++subject) {
     std::vector<Features> f;
@@ -252,16 +279,26 @@ TEST_CASE("session detector: long-term Kanoga evaluation, days 1-30 of subjects 
         ++s_fa;
       }
     }
+    std::string marks;
+    for (std::size_t d = 1; d < starts.size(); ++d) {
+      const bool changed = placement[d] != placement[d + 1];
+      moved += changed;
+      moved_hits += changed && found[d];
+      marks += found[d] ? (changed ? 'X' : 'x') : (changed ? 'O' : 'o');
+    }
     MESSAGE("subject " << subject << ": " << s_hits << " of " << starts.size() - 1 << " day starts declared, " << s_fa
-                       << " false alarms over " << static_cast<double>(n) * cfg.hop_s / 60 << " min; threshold " << det.threshold());
+                       << " false alarms over " << static_cast<double>(n) * cfg.hop_s / 60 << " min; threshold " << det.threshold()
+                       << "; days 2.." << days << " (X/x declared, O/o missed; capital: the placement changed): " << marks);
     boundaries += starts.size() - 1;
     hits += s_hits;
     false_alarms += s_fa;
   }
   std::sort(delays.begin(), delays.end());
   const double hours = static_cast<double>(windows) * cfg.hop_s / 3600;
-  MESSAGE("all: " << hits << " of " << boundaries << " day starts declared (" << 100.0 * static_cast<double>(hits) / static_cast<double>(boundaries)
-                  << " %), " << false_alarms << " false alarms in " << hours * 60 << " min (" << static_cast<double>(false_alarms) / hours
+  MESSAGE("all (threshold_factor " << cfg.threshold_factor << "): " << hits << " of " << boundaries << " day starts declared ("
+                  << 100.0 * static_cast<double>(hits) / static_cast<double>(boundaries) << " %; " << moved_hits << " of " << moved
+                  << " where the placement changed, " << hits - moved_hits << " of " << boundaries - moved << " where it did not), "
+                  << false_alarms << " false alarms in " << hours * 60 << " min (" << static_cast<double>(false_alarms) / hours
                   << " per hour); delay median " << (delays.empty() ? 0 : delays[delays.size() / 2]) << " s, max "
                   << (delays.empty() ? 0 : delays.back()) << " s");
 }
