@@ -2,6 +2,7 @@
 // The subcommands of the `myoflow` tool, one file each.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,25 @@ struct DemoOptions {
   std::string work_dir;  // logs; "" = a fresh folder under /tmp
 };
 int run_demo(const DemoOptions& o);
+/// The demo's calibration and graph in `dir`, without the comparison; print: the live view and
+/// each node's report. Returns the launcher's exit code.
+int run_live_graph(const DemoOptions& o, const std::string& dir, bool print);
+
+/// Served against static predictions of one run, window for window, scored with the stream's labels.
+struct LiveScore {
+  std::uint64_t windows = 0, labelled = 0, served_right = 0, static_right = 0;
+  void add(std::int32_t label, std::int32_t served, std::int32_t fixed);
+  double served_percent() const { return labelled ? 100.0 * static_cast<double>(served_right) / static_cast<double>(labelled) : 0.0; }
+  double static_percent() const { return labelled ? 100.0 * static_cast<double>(static_right) / static_cast<double>(labelled) : 0.0; }
+};
+struct LiveScores {
+  std::map<std::int64_t, std::map<std::int64_t, LiveScore>> by_version;  // session -> version -> score
+  std::map<std::int64_t, LiveScore> by_session;
+  LiveScore all;
+  std::uint64_t unmatched = 0, served_windows = 0, static_windows = 0;
+};
+/// Reads <dir>/served/predictions.npy and <dir>/static/predictions.npy (the sinks' dumps).
+LiveScores score_live_run(const std::string& dir);
 
 struct BenchTransportOptions {
   int count = 2000;
@@ -177,6 +197,8 @@ struct EvaluateOptions {
   int jobs = 2;        // participants run in parallel on this many threads (same results)
   std::string paper_dir;  // the paper's tables; "": the repository's tools/myoflow/paper
   std::string out_dir = "results/evaluate";
+  std::string pace = "x4";                   // kanoga-live: the ingest's pace
+  std::string policy = "start:15,every:15";  // kanoga-live: adapt.policy
 };
 /// The protocols run_evaluate knows.
 const std::vector<std::string>& protocol_names();

@@ -176,64 +176,68 @@ std::map<std::pair<std::int64_t, std::int64_t>, Served> read_predictions(const s
   return out;
 }
 
-// Served against static on the same windows, per session (a day) and served version: what each
-// swap changed.
-void print_comparison(const std::string& dir) {
+}  // namespace
+
+void LiveScore::add(std::int32_t label, std::int32_t served, std::int32_t fixed) {
+  ++windows;
+  if (label < 0) return;
+  ++labelled;
+  served_right += served == label;
+  static_right += fixed == label;
+}
+
+LiveScores score_live_run(const std::string& dir) {
   const auto served = read_predictions(dir + "/served/predictions.npy");
   const auto fixed = read_predictions(dir + "/static/predictions.npy");
-  struct Row {
-    std::uint64_t windows = 0, labelled = 0, served_right = 0, static_right = 0;
-    void add(const Served& s, const Served& f) {
-      ++windows;
-      if (s.label < 0) return;
-      ++labelled;
-      served_right += s.decision == s.label;
-      static_right += f.decision == s.label;
-    }
-  };
-  std::map<std::int64_t, std::map<std::int64_t, Row>> by_session;  // session -> version -> row
-  std::map<std::int64_t, Row> session_total;
-  Row all;
-  std::uint64_t unmatched = 0;
+  LiveScores out;
   for (const auto& [key, s] : served) {
     const auto f = fixed.find(key);
     if (f == fixed.end()) {
-      ++unmatched;
+      ++out.unmatched;
       continue;
     }
-    by_session[key.first][s.version].add(s, f->second);
-    session_total[key.first].add(s, f->second);
-    all.add(s, f->second);
+    out.by_version[key.first][s.version].add(s.label, s.decision, f->second.decision);
+    out.by_session[key.first].add(s.label, s.decision, f->second.decision);
+    out.all.add(s.label, s.decision, f->second.decision);
   }
-  auto pct = [](std::uint64_t n, std::uint64_t d) { return d ? 100.0 * static_cast<double>(n) / static_cast<double>(d) : 0.0; };
+  out.served_windows = served.size();
+  out.static_windows = fixed.size();
+  return out;
+}
+
+namespace {
+
+// Served against static on the same windows, per session (a day) and served version: what each
+// swap changed.
+void print_comparison(const std::string& dir) {
+  const LiveScores sc = score_live_run(dir);
   fmt::print("\nself-calibration: served model against the start model on the same windows (ground truth from the stream)\n");
   fmt::print("  {:<22} {:>8} {:>10} {:>10} {:>8}\n", "served by", "windows", "served %", "static %", "delta");
-  auto line = [&](const std::string& name, const Row& r) {
-    const double a = pct(r.served_right, r.labelled), b = pct(r.static_right, r.labelled);
-    fmt::print("  {:<22} {:>8} {:>10.2f} {:>10.2f} {:>+8.2f}\n", name, r.windows, a, b, a - b);
+  auto line = [&](const std::string& name, const LiveScore& r) {
+    fmt::print("  {:<22} {:>8} {:>10.2f} {:>10.2f} {:>+8.2f}\n", name, r.windows, r.served_percent(), r.static_percent(),
+               r.served_percent() - r.static_percent());
   };
-  const bool sessions = by_session.size() > 1;
-  for (const auto& [session, versions] : by_session) {
+  const bool sessions = sc.by_version.size() > 1;
+  for (const auto& [session, versions] : sc.by_version) {
     for (const auto& [v, r] : versions)
       line(fmt::format("{}v{}{}", sessions ? fmt::format("session {} ", session) : "", v, v == 1 ? " (start)" : ""), r);
-    if (sessions) line(fmt::format("session {}", session), session_total[session]);
+    if (sessions) line(fmt::format("session {}", session), sc.by_session.at(session));
   }
-  line("all", all);
-  if (unmatched > 0 || served.size() != fixed.size())
+  line("all", sc.all);
+  if (sc.unmatched > 0 || sc.served_windows != sc.static_windows)
     fmt::print("  {} served windows without a static twin ({} served, {} static): a window was lost on one branch\n",
-               unmatched, served.size(), fixed.size());
+               sc.unmatched, sc.served_windows, sc.static_windows);
 }
 
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
 }  // namespace
 
-int run_demo(const DemoOptions& o) {
+int run_live_graph(const DemoOptions& o, const std::string& dir, bool print) {
   if (o.transport != "iox" && o.transport != "dds")
     throw Error(Exit::usage, "--transport {} is not one of iox, dds", o.transport);
   if (o.epochs < 0) throw Error(Exit::usage, "--epochs {} must be at least 1", o.epochs);
   const Profile pr = profile_of(o);
-  const std::string dir = make_work_dir(o.work_dir, "myoflow-demo");
   const std::string bin = executable_dir();
   // Calibration: a TSD DNN on the labelled session, and the same windows as adapt's source side.
   auto command = [&](std::vector<std::string> argv) {
@@ -263,9 +267,15 @@ int run_demo(const DemoOptions& o) {
   lo.bin_dir = bin;
   lo.work_dir = dir;
   lo.timeout_s = o.timeout_s;
-  lo.quiet = isatty(STDOUT_FILENO) == 0;  // the live view on a terminal; in a log, only the summary
+  lo.quiet = !print || isatty(STDOUT_FILENO) == 0;  // the live view on a terminal; in a log, only the summary
   const int code = pipeline::launch(g, lo);
-  print_node_outputs(g, dir);
+  if (print) print_node_outputs(g, dir);
+  return code;
+}
+
+int run_demo(const DemoOptions& o) {
+  const std::string dir = make_work_dir(o.work_dir, "myoflow-demo");
+  const int code = run_live_graph(o, dir, true);
   if (code == 0 && o.method != "off") print_comparison(dir);
   return code;
 }

@@ -2,7 +2,13 @@
 // The Long-term 3DC protocols of `myoflow eval` (eval_longterm.cpp); the others are in
 // evaluate_cmd.cpp, which dispatches.
 
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "commands.hpp"
+#include "eval_jobs.hpp"
 
 namespace myoflow::tool {
 
@@ -17,5 +23,19 @@ int run_longterm3dc_offline(const EvaluateOptions& o);
 /// Training0 model; and recalibration (trained on Training<d>) with and without SCADANN on
 /// Evaluation2d.
 int run_longterm3dc_dynamic(const EvaluateOptions& o);
+
+/// One kanoga subject's offline figures (kanoga-crossday, evaluate_cmd.cpp): method -> one test
+/// accuracy per day; pseudo-label (retention, accuracy) per day for the methods that make them.
+struct SubjectResult {
+  std::map<std::string, std::vector<double>> acc;
+  std::map<std::string, std::vector<std::pair<double, double>>> quality;
+};
+SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::string>& methods, const std::vector<int>& days,
+                             int subject, Progress& progress);
+
+/// The live protocol (eval_live.cpp): the real process graph through each subject's days in
+/// order, a session per day, the static model beside it; per day static, served, the offline
+/// same-day result of the same method and recalibration.
+int run_kanoga_live(const EvaluateOptions& o);
 
 }  // namespace myoflow::tool

@@ -194,12 +194,7 @@ std::map<int, char> placements(const std::string& root) {
   return out;
 }
 
-/// One kanoga subject's figures: method -> one accuracy per day; pseudo-label (retention,
-/// accuracy) per day for the methods that make pseudo-labels.
-struct SubjectResult {
-  std::map<std::string, std::vector<double>> acc;
-  std::map<std::string, std::vector<std::pair<double, double>>> quality;
-};
+}  // namespace
 
 SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::string>& methods, const std::vector<int>& days,
                              int subject, Progress& progress) {
@@ -259,6 +254,8 @@ SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::st
   }
   return out;
 }
+
+namespace {
 
 int run_kanoga_crossday(const EvaluateOptions& o) {
   const std::vector<std::string> methods = o.methods.empty() ? method_names() : o.methods;
@@ -337,7 +334,7 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
 }  // namespace
 
 const std::vector<std::string>& protocol_names() {
-  static const std::vector<std::string> names = {"3dc-within", "kanoga-crossday", "longterm3dc-offline",
+  static const std::vector<std::string> names = {"3dc-within", "kanoga-crossday", "kanoga-live", "longterm3dc-offline",
                                                  "longterm3dc-dynamic"};
   return names;
 }
@@ -353,6 +350,7 @@ int run_evaluate(const EvaluateOptions& given) {
   model::set_threads(o.jobs >= 2 ? 1 : 2);
   if (o.protocol == "3dc-within") return run_3dc_within(o);
   if (o.protocol == "kanoga-crossday") return run_kanoga_crossday(o);
+  if (o.protocol == "kanoga-live") return run_kanoga_live(o);
   if (o.protocol == "longterm3dc-offline") return run_longterm3dc_offline(o);
   if (o.protocol == "longterm3dc-dynamic") return run_longterm3dc_dynamic(o);
   throw Error(Exit::usage, "protocol {} is not one of {}", o.protocol, fmt::join(protocol_names(), ", "));

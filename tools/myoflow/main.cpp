@@ -247,8 +247,8 @@ int main(int argc, char** argv) {
                                                      "every folder but 10 and 11)")->delimiter(',')->capture_default_str();
     c->add_option("--archs", ev.archs, "3dc-within: convnet, tsd-dnn, lda-td, lda-ninapro, lda-sampen, lda-lsf9, "
                                        "lda-tdpsd, lda-tsd; longterm3dc-*: convnet, tsd-dnn (default all)")->delimiter(',');
-    c->add_option("--subjects", ev.subjects, "kanoga-crossday: subjects")->delimiter(',')->capture_default_str();
-    c->add_option("--days", ev.days, "kanoga-crossday: days to adapt to")->delimiter(',')->capture_default_str();
+    c->add_option("--subjects", ev.subjects, "kanoga-crossday, kanoga-live: subjects")->delimiter(',')->capture_default_str();
+    c->add_option("--days", ev.days, "kanoga-crossday, kanoga-live: days to adapt to")->delimiter(',')->capture_default_str();
     c->add_option("--methods", ev.methods, "calibration methods (default all)")->delimiter(',');
     c->add_option("--seed", ev.seed, "seed of splits, orders and training")->capture_default_str();
     c->add_option("--max-epochs", ev.max_epochs, "epoch limit per training (default 500; --quick: 3)");
@@ -257,12 +257,14 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     c->add_option("--paper-dir", ev.paper_dir, "folder of the paper's tables (default: the repository's tools/myoflow/paper)");
     c->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
+    c->add_option("--pace", ev.pace, "kanoga-live: pace of the stream (realtime, fast, x<factor>)")->capture_default_str();
+    c->add_option("--policy", ev.policy, "kanoga-live: adapt's policy")->capture_default_str();
   };
   auto* eval_cmd = app.add_subcommand(
-      "eval", "run an evaluation protocol offline (3dc-within, kanoga-crossday, longterm3dc-offline, longterm3dc-dynamic): "
+      "eval", "run an evaluation protocol (3dc-within, kanoga-crossday, kanoga-live, longterm3dc-offline, longterm3dc-dynamic): "
               "per participant and session "
               "accuracy, Friedman ranks, Holm p, Cohen's dz, the paper's figures beside ours; Markdown and CSV");
-  eval_cmd->add_option("protocol", ev.protocol, "3dc-within, kanoga-crossday, longterm3dc-offline or longterm3dc-dynamic")
+  eval_cmd->add_option("protocol", ev.protocol, "3dc-within, kanoga-crossday, kanoga-live, longterm3dc-offline or longterm3dc-dynamic")
       ->required();
   add_eval(eval_cmd);
   auto* evaluate_cmd = app.add_subcommand("evaluate", "the same as `eval <protocol>`, with --protocol");

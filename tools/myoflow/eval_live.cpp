@@ -1,0 +1,133 @@
+// `myoflow eval kanoga-live`: the self-calibration loop as it runs for a user, measured. For each
+// subject, the real process graph of `myoflow demo --cross-day` (ingest -> features -> infer ->
+// relabel -> adapt -> model -> infer, with a static infer beside it; RouDi and the stages as
+// processes over shared memory) is calibrated on day 1 and streams the protocol's later days in
+// order, each day a new session (its own session id: a new donning), every trial of the day in a
+// seeded shuffled order, at a fast pace. The sinks score every window with the label the stream
+// carries. Beside each day's live figures, the same subject and day offline (kanoga-crossday:
+// adapt on trials 1-2, test on 3-4): no calibration, the same method with the same heuristic
+// lengths, and recalibration (the day's labels), as floor, reference and ceiling.
+
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "commands.hpp"
+#include "eval_jobs.hpp"
+#include "eval_protocols.hpp"
+#include "eval_report.hpp"
+#include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/log.hpp"
+
+namespace myoflow::tool {
+
+namespace {
+
+// The offline row that runs what the live stage runs: the stage's SCADANN uses the demo's
+// heuristic lengths for 1.5-s gestures (0.5 s, 1 s, look-back 0.25 s).
+std::string offline_twin(const std::string& live_method) {
+  if (live_method == "scadann") return "scadann-short";
+  return live_method;
+}
+
+}  // namespace
+
+int run_kanoga_live(const EvaluateOptions& given) {
+  EvaluateOptions o = given;
+  if (o.data == "bundled") o.data = MYOFLOW_BUNDLED_KANOGA;
+  const std::string method = o.methods.empty() ? "scadann" : o.methods.front();
+  if (o.methods.size() > 1) throw Error(Exit::usage, "kanoga-live runs one method (--methods {})", method);
+  std::vector<int> subjects = o.subjects, days = o.days;
+  if (o.quick && !o.lists_given) {  // the bundled subject's two unlabelled days
+    subjects.resize(std::min<std::size_t>(subjects.size(), 1));
+    days.resize(std::min<std::size_t>(days.size(), 2));
+  }
+  const std::string twin = offline_twin(method);
+  const std::vector<std::string> offline = {"none", twin, "recalibration"};
+  const std::string work = make_work_dir(o.out_dir + "/live", "myoflow-live");
+
+  struct Day {
+    double live_static = 0, served = 0, off_none = 0, off_method = 0, off_recal = 0;
+    std::uint64_t windows = 0;
+  };
+  std::vector<std::vector<Day>> rows(subjects.size(), std::vector<Day>(days.size()));
+  Progress progress("kanoga-live", subjects.size() * (2 + days.size() * offline.size()));
+  for (std::size_t si = 0; si < subjects.size(); ++si) {
+    const int s = subjects[si];
+    DemoOptions d;
+    d.cross_day = true;
+    d.train_source = fmt::format("kanoga:{}?subject={}&day=1", o.data, s);
+    d.source = fmt::format("kanoga:{}?subject={}&day={}&order=shuffled&seed={}", o.data, s, fmt::join(days, ","), o.seed);
+    d.method = method;
+    d.policy = o.policy;
+    d.pace = o.pace;
+    if (o.max_epochs > 0) d.epochs = o.max_epochs;
+    d.timeout_s = 120.0 + 60.0 * static_cast<double>(days.size());
+    const std::string dir = fmt::format("{}/subject{}", work, s);
+    std::filesystem::remove_all(dir);  // a fresh store: the loop starts at day 1
+    std::filesystem::create_directories(dir);
+    const int code = run_live_graph(d, dir, false);
+    if (code != 0) throw Error(Exit::software, "subject {}: the live graph ended with {} (logs in {})", s, code, dir);
+    progress.step(fmt::format("subject {} live", s));
+    const LiveScores sc = score_live_run(dir);
+    if (sc.unmatched > 0 || sc.served_windows != sc.static_windows)
+      throw Error(Exit::software, "subject {}: {} served windows without a static twin (logs in {})", s, sc.unmatched, dir);
+    for (std::size_t di = 0; di < days.size(); ++di) {
+      const auto it = sc.by_session.find(days[di]);
+      if (it == sc.by_session.end()) throw Error(Exit::software, "subject {}: no window of day {} reached the sinks", s, days[di]);
+      rows[si][di].live_static = it->second.static_percent() / 100;
+      rows[si][di].served = it->second.served_percent() / 100;
+      rows[si][di].windows = it->second.labelled;
+    }
+    const SubjectResult r = kanoga_subject(o, offline, days, s, progress);
+    for (std::size_t di = 0; di < days.size(); ++di) {
+      rows[si][di].off_none = r.acc.at("none").at(di);
+      rows[si][di].off_method = r.acc.at(twin).at(di);
+      rows[si][di].off_recal = r.acc.at("recalibration").at(di);
+    }
+    progress.step(fmt::format("subject {} offline", s));
+  }
+  progress.finish();
+
+  Report report;
+  const std::vector<std::string> cols = {"static (live)", "served (live)", "served - static", "none (offline)",
+                                         twin + " (offline)", "recalibration (offline)", "windows"};
+  auto cells = [](const std::vector<double>& v, std::uint64_t windows) {
+    std::vector<std::string> c;
+    for (std::size_t i = 0; i < v.size(); ++i) c.push_back(i == 2 ? fmt::format("{:+.2f}", 100 * v[i]) : fmt::format("{:.2f}", 100 * v[i]));
+    c.push_back(std::to_string(windows));
+    return c;
+  };
+  std::vector<std::pair<std::string, std::vector<std::string>>> table;
+  std::vector<double> sum(6, 0.0);
+  double worst = 1e9;
+  std::size_t n = 0;
+  std::uint64_t windows = 0;
+  for (std::size_t si = 0; si < subjects.size(); ++si)
+    for (std::size_t di = 0; di < days.size(); ++di) {
+      const Day& x = rows[si][di];
+      const std::vector<double> v = {x.live_static, x.served, x.served - x.live_static, x.off_none, x.off_method, x.off_recal};
+      table.emplace_back(fmt::format("subject {} day {}", subjects[si], days[di]), cells(v, x.windows));
+      for (std::size_t c = 0; c < v.size(); ++c) sum[c] += v[c];
+      worst = std::min(worst, x.served - x.live_static);
+      windows += x.windows;
+      ++n;
+    }
+  for (double& v : sum) v /= static_cast<double>(std::max<std::size_t>(n, 1));
+  table.emplace_back("mean", cells(sum, windows));
+  report.text_table(fmt::format("kanoga-live: {} live at pace {} (policy {}); accuracy over every window of each day (%)",
+                                method, o.pace, o.policy),
+                    cols, table);
+  report.text_table("kanoga-live: summary", {"points"},
+                    {{"served mean - static mean", {fmt::format("{:+.2f}", 100 * (sum[1] - sum[0]))}},
+                     {"worst day, served - static", {fmt::format("{:+.2f}", 100 * worst)}},
+                     {fmt::format("served mean - offline {} mean", twin), {fmt::format("{:+.2f}", 100 * (sum[1] - sum[4]))}},
+                     {"recalibration mean - served mean", {fmt::format("{:+.2f}", 100 * (sum[5] - sum[1]))}}});
+  fmt::print("{}", report.markdown);
+  report.write(o.out_dir, "kanoga-live");
+  log::info("kanoga-live: the graphs' logs and dumps are in {}", work);
+  return 0;
+}
+
+}  // namespace myoflow::tool
