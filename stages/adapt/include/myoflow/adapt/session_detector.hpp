@@ -18,7 +18,9 @@
 // A new session is declared when the score exceeds threshold_factor times the largest score the
 // same computation gives over the calibration session itself (calibrate()): the threshold is the
 // calibration's own within-session variability of this statistic, scaled by a margin, not a
-// constant fitted to a dataset. After a declaration the detector restarts: its reference is
+// constant fitted to a dataset. The margin is needed because that maximum is measured in-sample
+// (the whitening was fitted on those very windows): later sessions of the same donning reach
+// 1.4-1.55 times it (the bundled 3DC test block, days of the long-term data). After a declaration the detector restarts: its reference is
 // rebuilt from the new session only.
 //
 // Why a gesture change does not trip it. A gesture is a few seconds; the two means are over
@@ -30,8 +32,9 @@
 //
 // Delay. After a change at window b the test mean holds a growing share of the new session; the
 // shift is whole at b + L (test_s) and fades once the new windows enter the reference. A change is
-// declared typically 5-12 s after it happens (bundled Kanoga days: 9-11 s, see docs/selfcal.md),
-// and never later than b + L + R (30 s), when the reference has no old window left. After a
+// declared typically 5-12 s after it happens (bundled Kanoga days 2 and 3: 10.4 and 6.15 s; over
+// the long-term data median 7.2 s, max 11.2 s; docs/selfcal.md), and never later than b + L + R
+// (30 s), when the reference has no old window left. After a
 // declaration nothing is declared for refractory_s + reference_s + test_s (30 s by default).
 //
 // Refused input: a vector of another length than the calibration's, or with a NaN or Inf value,
