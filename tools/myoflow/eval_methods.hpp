@@ -30,6 +30,7 @@ struct MethodInputs {
   // mv, scadann: pseudo-label the session as one sequence (look-back on), or every recording on
   // its own with no look-back (the reference's training-session protocol).
   bool per_recording = false;
+  double hop_s = 0.05;  // seconds between consecutive windows (scadann-cal*: the lengths rule)
 };
 
 /// Runs method `name` on `net`; returns the pseudo-labels it made (class index per target

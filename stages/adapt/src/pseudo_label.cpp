@@ -46,20 +46,38 @@ FitResult mv(model::Network& net, const Dataset& source, const Examples& target,
 ScadannResult scadann(model::Network& net, const Dataset& source, const Examples& target,
                       const std::vector<Dataset>& replay, const ScadannConfig& cfg) {
   ScadannResult r;
-  // Step 1: DANN on (labelled source, unlabelled target).
-  r.dann = dann(net, source, target, cfg.dann);
+  // Step 1: DANN (or VADA, VADA + DIRT-T) on (labelled source, unlabelled target).
+  if (cfg.step1 == ScadannStep1::dann) {
+    r.dann = dann(net, source, target, cfg.dann);
+  } else {
+    r.dann = vada(net, source, target, cfg.vada);
+    if (cfg.step1 == ScadannStep1::vada_dirt_t) {
+      DirtTConfig d = cfg.dirt_t;
+      if (!d.fit.resume && r.dann.best_epoch >= 0) d.fit.resume = std::make_shared<model::AdamState>(r.dann.optimizer);
+      const FitResult rd = dirt_t(net, target, d);
+      if (rd.best_epoch >= 0) r.dann = rd;
+    }
+  }
+  const AdaBnConfig full_target;  // AdaBN as published: the statistics of every target window
+  // The eval-mode labels of step 2 use running statistics; after train-mode passes they follow
+  // the last target batch. Those of the whole target are the estimate the labels should use.
+  if (cfg.bn_before_labels) adabn(net, target, full_target);
   // Step 2: the adapted model labels the target; the heuristic keeps the stable stretches.
   r.pseudo_labels = stability_pseudo_labels(net, target, cfg.heuristic, cfg.scope);
   r.pseudo_labelled = kept(target, r.pseudo_labels);
   if (r.pseudo_labelled.size() < 4) {
-    log::warn("scadann: the heuristic kept {} of {} target windows; step 3 needs more, the DANN model is kept",
+    log::warn("scadann: the heuristic kept {} of {} target windows; step 3 needs more, the step-1 model is kept",
               r.pseudo_labelled.size(), target.size());
+    if (cfg.bn_after) adabn(net, target, full_target);
     return r;
   }
   // Step 3 from DANN_j with its optimiser, as the reference (notes section 11).
   ScadannConfig c = cfg;
   if (!c.fit.resume && r.dann.best_epoch >= 0) c.fit.resume = std::make_shared<model::AdamState>(r.dann.optimizer);
   r.step3 = scadann_step3(net, source, r.pseudo_labelled, replay, c);
+  // Step 3's running statistics mix source and target batches' (the last pass is a target
+  // batch); the test data share the target's, estimated on all of it.
+  if (cfg.bn_after) adabn(net, target, full_target);
   return r;
 }
 

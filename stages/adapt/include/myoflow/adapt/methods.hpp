@@ -105,6 +105,13 @@ struct MvConfig {
 FitResult mv(model::Network& net, const Dataset& source, const Examples& target, const MvConfig& cfg = {},
              std::vector<std::int32_t>* labels = nullptr);
 
+/// What trains the model that makes SCADANN's pseudo-labels (step 1).
+enum class ScadannStep1 {
+  dann,         // the paper's
+  vada,         // VADA (DANN + VAT + target conditional entropy)
+  vada_dirt_t,  // VADA, then DIRT-T on the target
+};
+
 struct ScadannConfig {
   DannConfig dann;                                // step 1
   relabel::StabilityConfig heuristic = with_look_back();  // step 2 (theta 0.65, look-back)
@@ -112,10 +119,17 @@ struct ScadannConfig {
   FitConfig fit = fit_config(64, 0.2);  // step 3; validation = pseudo-labels
   double domain_weight = 0.1;
   bool reference_steps = false;                   // step 3's two steps per iteration
+  // Parts beyond the paper, each selectable (docs/adaptation.md, "SCADANN with target
+  // statistics"); the defaults are the paper's SCADANN.
+  ScadannStep1 step1 = ScadannStep1::dann;
+  VadaConfig vada;                // step1 vada, vada_dirt_t (its fit.resume: the source optimiser)
+  DirtTConfig dirt_t;             // step1 vada_dirt_t (resumes VADA's optimiser)
+  bool bn_before_labels = false;  // full-target AdaBN statistics on the step-1 model before step 2
+  bool bn_after = false;          // full-target AdaBN statistics on the final model
 };
 struct ScadannResult {
-  FitResult dann, step3;
-  std::vector<std::int32_t> pseudo_labels;  // per target window, -1 dropped (from the DANN model)
+  FitResult dann, step3;                    // dann: step 1's (DANN, VADA or DIRT-T)
+  std::vector<std::int32_t> pseudo_labels;  // per target window, -1 dropped (from the step-1 model)
   Dataset pseudo_labelled;                  // the kept target windows with their pseudo-labels
 };
 /// `replay`: earlier sessions already pseudo-labelled (each by its own DANN model, as the
