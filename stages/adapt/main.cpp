@@ -294,6 +294,7 @@ void run(Node& node) {
     job.kind = kind;
     job.version = adapter.version() + 1;
     job.rows = session.windows.size();
+    job.session = session.id;
     const bool first = kind == adapt::OnlineJob::Kind::first_response;
     // The newest share of the session is the guard's evidence; the method never sees it.
     const std::size_t held = first ? 0 : static_cast<std::size_t>(std::floor(hold_out * static_cast<double>(job.rows)));

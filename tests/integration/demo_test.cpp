@@ -94,3 +94,33 @@ TEST_CASE("myoflow demo --cross-day calibrates on the bundled Kanoga day 1 and a
 }
 
 }  // TEST_SUITE
+
+TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundled days and scores it beside the offline protocol") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "myoflow-eval-live").string();
+  std::filesystem::remove_all(dir);
+  ChildProcess::Options o;
+  o.stdout_path = dir + ".out";
+  o.stderr_path = dir + ".log";
+  auto eval = ChildProcess::spawn({executable_dir() + "/myoflow", "eval", "kanoga-live", "--data", "bundled", "--quick",
+                                   "--out", dir},
+                                  o);
+  const auto code = eval.wait(280);
+  REQUIRE_MESSAGE(code.has_value(), read_file(o.stderr_path));
+  CHECK_MESSAGE(*code == 0, read_file(o.stderr_path));
+  const std::string out = read_file(o.stdout_path);
+  INFO(out);
+  CHECK(std::filesystem::exists(dir + "/kanoga-live.md"));
+  CHECK(std::filesystem::exists(dir + "/kanoga-live.csv"));
+  // Both bundled days, every window of each scored on both branches.
+  const std::regex day(R"(\| subject 1 day (\d) \| ([0-9.]+) \| ([0-9.]+) \| ([-+][0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \| (\d+) \|)");
+  std::size_t days = 0;
+  for (auto it = std::sregex_iterator(out.begin(), out.end(), day); it != std::sregex_iterator(); ++it) {
+    ++days;
+    CHECK((*it)[8] == "896");
+  }
+  CHECK(days == 2);
+  // The loop's purpose: over the two re-donnings the served model beats the day-1 model left alone.
+  std::smatch m;
+  REQUIRE(std::regex_search(out, m, std::regex(R"(\| served mean - static mean \| ([-+][0-9.]+) \|)")));
+  CHECK(std::stod(m[1]) > 0);
+}

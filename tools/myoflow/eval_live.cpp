@@ -9,6 +9,7 @@
 // lengths, and recalibration (the day's labels), as floor, reference and ceiling.
 
 #include <filesystem>
+#include <map>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -17,6 +18,11 @@
 #include "eval_jobs.hpp"
 #include "eval_protocols.hpp"
 #include "eval_report.hpp"
+#include "data.hpp"
+#include "myoflow/adapt/extracted.hpp"
+#include "myoflow/adapt/train.hpp"
+#include "myoflow/model/classifier.hpp"
+#include "myoflow/model/model_file.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 
@@ -31,6 +37,60 @@ std::string offline_twin(const std::string& live_method) {
   return live_method;
 }
 
+// Every candidate the loop judged, scored afterwards against the labels of its day: its accuracy
+// over the whole day against that of the model it was judged against (the one serving then).
+struct Judged {
+  int subject = 0, day = 0;
+  std::string kind;
+  bool accepted = false;
+  double delta = 0;  // candidate - served, 0..1
+};
+
+std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::map<std::uint64_t, std::string> accepted_paths;  // version -> file (models/)
+  std::vector<std::pair<std::string, bool>> candidates;
+  for (const char* sub : {"models", "rejected"}) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir + "/store/" + sub, ec)) {
+      if (e.path().extension() != ".myom") continue;
+      const bool acc = std::string(sub) == "models";
+      candidates.emplace_back(e.path().string(), acc);
+      if (acc) accepted_paths[model::load(e.path().string(), model::Trust::any).meta.model_version] = e.path().string();
+    }
+  }
+  std::map<int, adapt::Dataset> days;
+  std::vector<Judged> out;
+  for (const auto& [path, acc] : candidates) {
+    const model::ModelFile c = model::load(path, model::Trust::any);
+    const std::string* kind = c.meta.find_extra("online_kind");
+    const std::string* session = c.meta.find_extra("online_session");
+    const std::string* against = c.meta.find_extra("online_judged_against");
+    if (kind == nullptr || session == nullptr || against == nullptr) continue;  // a calibration model served again
+    const std::uint64_t v = std::stoull(*against);
+    const std::string served_path = v <= 1 ? dir + "/start.myom" : accepted_paths.count(v) ? accepted_paths.at(v) : "";
+    if (served_path.empty()) continue;
+    const int day = std::stoi(*session);
+    if (!days.count(day)) {
+      DataSpec spec;
+      spec.features = "tsd";
+      spec.filter = "none";
+      spec.source = fmt::format("kanoga:{}?subject={}&day={}", o.data, subject, day);
+      days[day] = labelled_only(load_data(spec, adapt::class_ids(c.meta)).data, "kanoga day");
+    }
+    auto a = model::network_from_model_file(c);
+    auto b = model::network_from_model_file(model::load(served_path, model::Trust::any));
+    Judged j;
+    j.subject = subject;
+    j.day = day;
+    j.kind = *kind;
+    j.accepted = acc;
+    j.delta = adapt::evaluate(*a, days[day]).accuracy - adapt::evaluate(*b, days[day]).accuracy;
+    out.push_back(j);
+  }
+  return out;
+}
+
 }  // namespace
 
 int run_kanoga_live(const EvaluateOptions& given) {
@@ -40,8 +100,9 @@ int run_kanoga_live(const EvaluateOptions& given) {
   if (o.methods.size() > 1) throw Error(Exit::usage, "kanoga-live runs one method (--methods {})", method);
   std::vector<int> subjects = o.subjects, days = o.days;
   if (o.quick && !o.lists_given) {  // the bundled subject's two unlabelled days
-    subjects.resize(std::min<std::size_t>(subjects.size(), 1));
-    days.resize(std::min<std::size_t>(days.size(), 2));
+    // erase, not resize: GCC 12 misreads resize() here as an out-of-bounds write (-Warray-bounds).
+    if (subjects.size() > 1) subjects.erase(subjects.begin() + 1, subjects.end());
+    if (days.size() > 2) days.erase(days.begin() + 2, days.end());
   }
   const std::string twin = offline_twin(method);
   const std::vector<std::string> offline = {"none", twin, "recalibration"};
@@ -52,6 +113,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
     std::uint64_t windows = 0;
   };
   std::vector<std::vector<Day>> rows(subjects.size(), std::vector<Day>(days.size()));
+  std::vector<Judged> judged;
   Progress progress("kanoga-live", subjects.size() * (2 + days.size() * offline.size()));
   for (std::size_t si = 0; si < subjects.size(); ++si) {
     const int s = subjects[si];
@@ -70,6 +132,8 @@ int run_kanoga_live(const EvaluateOptions& given) {
     const int code = run_live_graph(d, dir, false);
     if (code != 0) throw Error(Exit::software, "subject {}: the live graph ended with {} (logs in {})", s, code, dir);
     progress.step(fmt::format("subject {} live", s));
+    const auto j = judge_candidates(o, s, dir);
+    judged.insert(judged.end(), j.begin(), j.end());
     const LiveScores sc = score_live_run(dir);
     if (sc.unmatched > 0 || sc.served_windows != sc.static_windows)
       throw Error(Exit::software, "subject {}: {} served windows without a static twin (logs in {})", s, sc.unmatched, dir);
@@ -124,6 +188,40 @@ int run_kanoga_live(const EvaluateOptions& given) {
                      {"worst day, served - static", {fmt::format("{:+.2f}", 100 * worst)}},
                      {fmt::format("served mean - offline {} mean", twin), {fmt::format("{:+.2f}", 100 * (sum[1] - sum[4]))}},
                      {"recalibration mean - served mean", {fmt::format("{:+.2f}", 100 * (sum[5] - sum[1]))}}});
+  // The guard against ground truth.
+  std::vector<std::pair<std::string, std::vector<std::string>>> guard;
+  for (const std::string kind : {"first_response", "adaptation", "all"}) {
+    std::size_t n_acc = 0, n_rej = 0, acc_losing = 0, rej_gaining = 0;
+    double acc_delta = 0;
+    for (const auto& x : judged) {
+      if (kind != "all" && x.kind != kind) continue;
+      if (x.accepted) {
+        ++n_acc;
+        acc_delta += x.delta;
+        acc_losing += x.delta < -0.02 ? 1 : 0;
+      } else {
+        ++n_rej;
+        rej_gaining += x.delta > 0.02 ? 1 : 0;
+      }
+    }
+    const auto pct = [](std::size_t a, std::size_t b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+    guard.emplace_back(kind, std::vector<std::string>{
+                                 std::to_string(n_acc + n_rej), std::to_string(n_acc),
+                                 fmt::format("{} ({:.0f} %)", acc_losing, pct(acc_losing, n_acc)),
+                                 std::to_string(n_rej),
+                                 fmt::format("{} ({:.0f} %)", rej_gaining, pct(rej_gaining, n_rej)),
+                                 n_acc ? fmt::format("{:+.2f}", 100 * acc_delta / static_cast<double>(n_acc)) : std::string("–")});
+  }
+  report.text_table("kanoga-live: the guard against ground truth (each candidate and the model it was judged against, "
+                    "scored over the whole day)",
+                    {"candidates", "accepted", "accepted, losing > 2 points", "rejected", "rejected, gaining > 2 points",
+                     "mean change of the accepted (points)"},
+                    guard);
+  std::vector<std::pair<std::string, std::vector<std::string>>> each;
+  for (const auto& x : judged)
+    each.emplace_back(fmt::format("subject {} day {}", x.subject, x.day),
+                      std::vector<std::string>{x.kind, x.accepted ? "accepted" : "rejected", fmt::format("{:+.2f}", 100 * x.delta)});
+  report.text_table("kanoga-live: every candidate", {"kind", "verdict", "true change (points)"}, each);
   fmt::print("{}", report.markdown);
   report.write(o.out_dir, "kanoga-live");
   log::info("kanoga-live: the graphs' logs and dumps are in {}", work);

@@ -161,6 +161,10 @@ void OnlineAdapter::work(OnlineJob job) {
     meta.created_utc = model::utc_now_iso8601();
     meta.training_data = fmt::format("{}; adapted online ({}) on {} windows of the session", calibration_.meta.training_data,
                                      first ? "first response: adabn" : cfg_.method, job.train.size());
+    std::erase_if(meta.extra, [](const auto& kv) { return kv.first.starts_with("online_"); });
+    meta.extra.insert(meta.extra.end(), {{"online_kind", first ? "first_response" : "adaptation"},
+                                         {"online_session", std::to_string(job.session)},
+                                         {"online_judged_against", std::to_string(served_.meta.model_version)}});
     r.candidate = model::to_model_file(*net, meta);
 
     auto served = model::network_from_model_file(served_);

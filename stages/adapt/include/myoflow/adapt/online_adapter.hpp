@@ -13,7 +13,9 @@
 // Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
 // (weights judged with batch-norm statistics of the source, since each donning has its own) and
 // the target evidence on the held-out windows. The candidate is not published here; the stage
-// does that with the result.
+// does that with the result. Its meta names what it was judged on (extra keys `online_kind`,
+// `online_session`, `online_judged_against`: the version served then), so that a candidate can
+// be scored afterwards against ground truth (myoflow eval kanoga-live).
 
 #include <atomic>
 #include <cstdint>
@@ -54,6 +56,7 @@ struct OnlineJob {
   std::vector<std::int32_t> pseudo;  // online pseudo-label per train row (-1 none)
   std::uint64_t version = 0;        // of the candidate
   std::uint64_t rows = 0;           // session windows when it started
+  std::uint32_t session = 0;        // the session it adapts to (written into the candidate's meta)
   bool sabotage = false;            // test hook: the candidate is broken on purpose
 };
 
