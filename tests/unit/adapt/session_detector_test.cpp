@@ -181,6 +181,37 @@ TEST_CASE("session detector: a step of 1 sd in the mean of 16 noise features is 
   }
 }
 
+TEST_CASE("session detector: the streamed score equals the documented formula computed from scratch, to 1e-9, after 1500 windows") {
+  // The ring's running sums are recomputed every L + R pushes; 1500 windows cross that twice.
+  SessionDetectorConfig cfg;
+  const std::size_t dims = 6;
+  const auto cal = calibrate(cfg, noise(800, dims, 0.0, 4), dims);
+  SessionDetector det(cfg, cal);
+  const std::size_t n = 1500, l = det.test_windows(), r = det.reference_windows();
+  auto v = noise(n, dims, 0.0, 5);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] += static_cast<float>(0.3 * std::sin(0.01 * static_cast<double>(i)));  // slow drift
+  std::size_t declared = 0;
+  for (std::size_t w = 0; w < n; ++w) declared += det.push(std::span<const float>(v).subspan(w * dims, dims)).has_value();
+  REQUIRE(declared == 0);
+  // z = W (x - mu) for the last L + R windows; [window][dim]
+  std::vector<double> z((l + r) * dims);
+  for (std::size_t k = 0; k < l + r; ++k)
+    for (std::size_t o = 0; o < dims; ++o) {
+      double acc = 0;
+      for (std::size_t i = 0; i < dims; ++i)
+        acc += cal.whitening[o * dims + i] * (static_cast<double>(v[(n - l - r + k) * dims + i]) - cal.mean[i]);
+      z[k * dims + o] = acc;
+    }
+  std::vector<double> mr(dims, 0.0), mt(dims, 0.0);
+  for (std::size_t k = 0; k < l + r; ++k)
+    for (std::size_t o = 0; o < dims; ++o) (k < r ? mr : mt)[o] += z[k * dims + o] / static_cast<double>(k < r ? r : l);
+  double shift = 0, spread = 0;
+  for (std::size_t o = 0; o < dims; ++o) shift += (mt[o] - mr[o]) * (mt[o] - mr[o]);
+  for (std::size_t k = 0; k < r; ++k)
+    for (std::size_t o = 0; o < dims; ++o) spread += (z[k * dims + o] - mr[o]) * (z[k * dims + o] - mr[o]) / static_cast<double>(r);
+  CHECK(det.last_score() == doctest::Approx(std::sqrt(shift / spread)).epsilon(1e-9));
+}
+
 TEST_CASE("session detector: a NaN, an Inf or a wrong length is refused and counted, and changes nothing") {
   SessionDetectorConfig cfg;
   const std::size_t dims = 8;
