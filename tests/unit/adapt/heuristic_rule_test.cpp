@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
@@ -164,7 +165,7 @@ TEST_CASE("scadann with calibration lengths and target statistics runs and reads
   for (const auto step1 : {ScadannStep1::dann, ScadannStep1::vada_dirt_t}) {
     c.step1 = step1;
     c.vada.fit = c.dirt_t.fit = f;
-    for (const Dataset* t : {&target, &scrambled}) {
+    for (const Dataset* t : std::initializer_list<const Dataset*>{&target, &scrambled}) {
       model::TsdDnn net(nc);
       net.restore(trained);
       const ScadannResult r = scadann(net, source, *t, {}, c);
