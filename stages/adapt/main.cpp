@@ -32,11 +32,13 @@
 
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/guard.hpp"
+#include "myoflow/adapt/heuristic_rule.hpp"
 #include "myoflow/adapt/live_input.hpp"
 #include "myoflow/adapt/model_store.hpp"
 #include "myoflow/adapt/online_adapter.hpp"
 #include "myoflow/adapt/online_session.hpp"
 #include "myoflow/adapt/policy.hpp"
+#include "myoflow/adapt/session_detector.hpp"
 #include "myoflow/adapt/store.hpp"
 #include "myoflow/features/feature_set.hpp"
 #include "myoflow/model/classifier.hpp"
@@ -76,8 +78,12 @@ std::vector<ParamSpec> specs() {
                                       "of each session, served on the next: for comparison)"},
       {"first_response_s", "5", "seconds of a new session's data before the first response (the calibration model "
                                 "with batch-norm statistics of the session); 0 = none"},
+      {"detect_sessions", "auto", "detect a new donning without a new session id (adapt/session_detector.hpp): the "
+                                  "input statistics shift, and it counts as a new session. auto: while the stream's "
+                                  "session id is 0 (a source that names none); true: always; false: never"},
       {"reset_on_session", "true", "at a new session, serve the calibration model again until the first response"},
       {"hold_out", "0.2", "newest share of the session's windows kept from the method as the guard's evidence"},
+      {"bn_shrinkage", "true", "shrink a short session's batch-norm statistics towards the calibration's (false: AdaBN)"},
       {"target_bn", "true", "re-estimate a trained candidate's batch-norm statistics on the session"},
       {"min_windows", "100", "fewest session windows to adapt on"},
       {"max_epochs", "0", "epochs per training phase; 0 = the method's default"},
@@ -182,7 +188,34 @@ void run(Node& node) {
   const auto split = model::split_indices(source.size(), p.real("guard_val_fraction"), static_cast<std::uint64_t>(p.integer("seed")));
   log::info("source {}: {} labelled windows ({} for adaptation, {} held out for the guard), {} classes",
             p.str("source"), source.size(), split.train.size(), split.validation.size(), classes.size());
+  // The label-free detector of a new donning, calibrated on the calibration session's windows.
+  std::optional<adapt::SessionDetector> detector;
+  const std::string detect = p.str("detect_sessions");
+  if (detect != "auto" && detect != "true" && detect != "false")
+    throw Error(Exit::usage, "detect_sessions={} is not one of auto, true, false", detect);
+  if (detect != "false") {
+    adapt::SessionDetectorConfig dc;
+    dc.hop_s = hop_s;
+    try {
+      detector.emplace(dc, adapt::calibrate(dc, source.x, source.example_size));
+      log::info("session detector: a new donning is declared when the input statistics shift by {:.3g} (1.8 x the "
+                "calibration session's largest), {} s of windows against the {} s before them",
+                detector->threshold(), dc.test_s, dc.reference_s);
+    } catch (const Error& e) {
+      log::warn("session detector off: {}", e.what());
+    }
+  }
   adapt::OnlineConfig oc = online_config(p, hop_s);
+  {
+    // One cycle of the calibration session through its gestures: the data in which a user has
+    // shown each gesture once, and so the weight of the calibration's batch-norm statistics
+    // against a new session's (online_adapter.hpp).
+    const auto holds = adapt::calibration_holds(source.y, source.recording);
+    oc.prior_windows = p.flag("bn_shrinkage") ? holds.hold * static_cast<double>(classes.size()) : 0.0;
+    log::info("batch-norm statistics of a session of n windows: n / (n + {:.0f}) of the way from the calibration's "
+              "({} classes x a median hold of {:.1f} s in the calibration session)",
+              oc.prior_windows, classes.size(), holds.hold * hop_s);
+  }
   adapt::OnlineAdapter adapter(oc, calibration, calibration_path, served, adapt::select(source, split.train),
                                adapt::select(source, split.validation));
   source = adapt::Dataset{};
@@ -391,6 +424,8 @@ void run(Node& node) {
     }
     return w + *run_offset;
   };
+  // Resumed: the stored session's id says which donning of which header session it is.
+  std::uint32_t header_session = session.id % (1u << 24), donning = session.id / (1u << 24);
   bool features_end = false, predictions_end = false, labels_end = false;
   std::int64_t features_end_ns = 0;
   const auto end_wait_ns = static_cast<std::int64_t>(p.real("end_wait_s") * 1e9);
@@ -413,7 +448,21 @@ void run(Node& node) {
                      "here", f->window_index);
         continue;
       }
-      if (session.known && f->hdr.session_id != session.id) {
+      // The session this window belongs to: the header's, or a new donning the detector saw
+      // within it (ids header + k * 2^24, k = the k-th donning detected in that header session).
+      if (f->hdr.session_id != header_session) {
+        header_session = f->hdr.session_id;
+        donning = 0;
+        if (detector) detector->restart();
+      } else if (detector && (detect == "true" || header_session == 0)) {
+        if (const auto c = detector->push({f->values, f->n_values}); c && session.known) {
+          ++donning;
+          log::info("session detector: a new donning at window {} (shift {:.3g}, threshold {:.3g}); it starts session {}",
+                    f->window_index, c->score, c->threshold, header_session + donning * (1u << 24));
+        }
+      }
+      const std::uint32_t sid = header_session + donning * (1u << 24);
+      if (session.known && sid != session.id) {
         if (policy.kind == adapt::Policy::Kind::session) {
           // The old policy, kept to measure against: adapt on the day that ended, in the
           // background while the next one streams (it then serves a donning it never saw).
@@ -426,7 +475,7 @@ void run(Node& node) {
         }
         const std::string done = fmt::format("{}/session-{}.log", store_dir, session.id);
         log::info("new session {} (was {}): the store of the last one is kept as {}; serving v{} until the first response",
-                  f->hdr.session_id, session.id, done, adapter.version());
+                  sid, session.id, done, adapter.version());
         try {
           if (store) store->rotate(done);
         } catch (const Error& e) {
@@ -443,19 +492,19 @@ void run(Node& node) {
           const bool sent = bytes.size() <= sizeof(msg::ModelUpdate{}.payload) && publish(node, model_out, bytes, m.meta.model_version);
           log::info("new session: the calibration model serves again as v{} ({}) until the first response", m.meta.model_version,
                     sent ? "published" : "saved as " + path + ", not sent");
-          outcomes.push_back(fmt::format("session {}: new session: the calibration model serves again as v{}",
-                                         f->hdr.session_id, m.meta.model_version));
+          outcomes.push_back(fmt::format("session {}: new session: the calibration model serves again as v{}", sid,
+                                         m.meta.model_version));
         }
-        run_offset = 0;  // a new session numbers its windows afresh
+        if (donning == 0) run_offset = 0;  // a new session id numbers its windows afresh
       }
       if (!session.known) {
         session.known = true;
-        session.id = f->hdr.session_id;
+        session.id = sid;
         session_start_ns = now_ns();
         put(adapt::record_session, adapt::session_record(session.id));
       }
       const std::uint64_t wi = window_of(f->window_index, true);
-      put(adapt::record_window, adapt::window_record(wi, f->hdr.session_id, static_cast<std::int32_t>(f->hdr.recording_id),
+      put(adapt::record_window, adapt::window_record(wi, sid, static_cast<std::int32_t>(f->hdr.recording_id),
                                                      f->values, f->n_values));
       session.add_window(wi, static_cast<std::int32_t>(f->hdr.recording_id), f->values, f->n_values);
     }

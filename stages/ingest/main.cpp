@@ -47,6 +47,8 @@ std::vector<ParamSpec> specs() {
       {"pace", "realtime", "realtime, fast, or x<factor>"},
       {"stream_id", "1", "id of this stream in every header"},
       {"wait_for_subscribers_s", "10", "wait this long for a subscriber before the first block"},
+      {"session_ids", "keep", "keep: each block names its recording's session; none: every block says session 0, as "
+                              "an armband that does not know it was put back on (adapt then detects the change)"},
       {"duration_s", "0", "end the stream after this many seconds of signal (whole blocks); 0 = the whole source"},
   };
   auto out = port_params("out", "raw", "output topic of SampleBlocks", "out", "SampleBlock");
@@ -57,6 +59,10 @@ std::vector<ParamSpec> specs() {
 void run(Node& node) {
   const Params& p = node.params();
   auto source = ingest::open_source(p.str("source"));
+  const std::string session_ids = p.str("session_ids");
+  if (session_ids != "keep" && session_ids != "none")
+    throw Error(Exit::usage, "session_ids={} is not one of keep, none", session_ids);
+  const bool keep_sessions = session_ids == "keep";
   const auto& info = source->info();
   const double block_samples_d = p.real("block_ms") * info.sample_rate_hz / 1000.0;
   const auto block_samples = static_cast<std::uint32_t>(std::lround(block_samples_d));
@@ -104,7 +110,7 @@ void run(Node& node) {
       auto b = out.loan();
       if (!b) return;  // pool exhausted: counted as dropped on the port
       start_trace(b->hdr, stream, source_time, label, node.stage_id(), now_ns());
-      b->hdr.session_id = rec->session_id;
+      b->hdr.session_id = keep_sessions ? rec->session_id : 0;
       b->hdr.recording_id = rec->recording_id;
       b->n_channels = rec->n_channels;
       b->n_samples = n;

@@ -25,6 +25,7 @@ struct DemoOptions {
   int epochs = 0;                  // adapt.max_epochs; 0 = 5 (3DC), 30 (cross-day)
   std::string transport = "iox";   // of every edge
   std::string pace;                // ingest.pace; "" = x10 (3DC), x4 (cross-day)
+  bool no_session_ids = false;     // ingest.session_ids=none: adapt must detect each new donning
   double timeout_s = 600;
   std::string work_dir;  // logs; "" = a fresh folder under /tmp
 };

@@ -156,7 +156,8 @@ pipeline::Graph demo_graph(const DemoOptions& o, const Profile& pr, const std::s
                                                 {"out.depth", "64"}, {"out.overflow", signal_overflow},
                                                 {"wait_for_subscribers_s", "10"}}));
   g.nodes.push_back(node("ingest", "ingest", {{"source", pr.source}, {"out", "raw"}, {"out.transport", t},
-                                              {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", pr.pace}}));
+                                              {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", pr.pace},
+                                              {"session_ids", o.no_session_ids ? "none" : "keep"}}));
   return g;
 }
 

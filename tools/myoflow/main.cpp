@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
   demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor> (default: x10, or x4)");
+  demo_cmd->add_flag("--no-session-ids", demo.no_session_ids,
+                     "the stream names no session (every block session 0): adapt detects each new donning itself");
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
 
   auto* roudi_cmd = app.add_subcommand("roudi-config", "print the RouDi TOML with pools sized from the schemas");

@@ -17,8 +17,10 @@ void adabn(model::Network& net, const Examples& target, const AdaBnConfig& cfg) 
     // One train-mode forward of the whole set with momentum 1 and no dropout: every layer is
     // normalised with, and stores, the statistics of all target windows given the layers below
     // already normalised the same way -- the exact AdaBN statistics, in one pass.
+    if (!(cfg.target_weight > 0.0 && cfg.target_weight <= 1.0))
+      throw Error(Exit::usage, "adabn: target_weight {} must lie in (0, 1]", cfg.target_weight);
     net.set_dropout(0.0f);
-    net.set_bn_momentum(1.0);
+    net.set_bn_momentum(cfg.target_weight);  // PyTorch's convention: new = (1 - m) old + m batch
     net.forward(target.x.data(), target.size(), model::Mode::train);
   } else {
     // The reference: forward passes in train mode, dropout on, over shuffled full batches; with

@@ -53,10 +53,14 @@ CalibrationHolds calibration_holds(std::span<const std::int32_t> labels, std::sp
   return h;
 }
 
-relabel::StabilityConfig heuristic_from_holds(const CalibrationHolds& holds, double hop_s, const HeuristicRule& rule) {
+relabel::StabilityConfig heuristic_from_holds(const CalibrationHolds& holds, double hop_s, double window_s,
+                                              const HeuristicRule& rule) {
   if (!(hop_s > 0) || !std::isfinite(hop_s)) throw Error(Exit::usage, "heuristic rule: hop {} s must be positive", hop_s);
+  if (!(window_s > 0) || !std::isfinite(window_s))
+    throw Error(Exit::usage, "heuristic rule: window {} s must be positive", window_s);
   if (!(holds.hold > 0)) throw Error(Exit::usage, "heuristic rule: the calibration holds have no length");
-  const double scale = std::min(1.0, holds.hold * hop_s / rule.paper_hold_s);
+  const double hold_s = (holds.hold - 1) * hop_s + window_s;  // the time a run of `hold` windows spans
+  const double scale = std::min(1.0, hold_s / rule.paper_hold_s);
   relabel::StabilityConfig c;
   c.threshold = rule.threshold;
   c.window = segments(scale * rule.window_s, hop_s);
@@ -70,7 +74,7 @@ relabel::StabilityConfig heuristic_from_holds(const CalibrationHolds& holds, dou
 }
 
 relabel::StabilityConfig heuristic_from_calibration(const Dataset& source, model::Network& net, double hop_s,
-                                                    const HeuristicRule& rule, CalibrationHolds* holds) {
+                                                    double window_s, const HeuristicRule& rule, CalibrationHolds* holds) {
   check(source, net.n_classes(), "heuristic rule calibration session");
   const std::vector<float> p = detail::probabilities(net, source);
   const std::size_t k = net.n_classes();
@@ -81,7 +85,7 @@ relabel::StabilityConfig heuristic_from_calibration(const Dataset& source, model
   }
   const CalibrationHolds h = calibration_holds(source.y, source.recording, predicted);
   if (holds != nullptr) *holds = h;
-  return heuristic_from_holds(h, hop_s, rule);
+  return heuristic_from_holds(h, hop_s, window_s, rule);
 }
 
 }  // namespace myoflow::adapt

@@ -116,9 +116,12 @@ void OnlineAdapter::work(OnlineJob job) {
       return f;
     };
     const bool first = job.kind == OnlineJob::Kind::first_response;
+    AdaBnConfig bn;
+    bn.target_weight = static_cast<double>(job.train.size()) / (static_cast<double>(job.train.size()) + cfg_.prior_windows);
     if (first || cfg_.method == "adabn") {
-      adabn(*net, job.train);
-      r.summary = fmt::format("the calibration model with batch-norm statistics of {} session windows", job.train.size());
+      adabn(*net, job.train, bn);
+      r.summary = fmt::format("the calibration model with batch-norm statistics {:.0f} % of the way to those of {} session "
+                              "windows", 100 * bn.target_weight, job.train.size());
     } else {
       const auto resume = load_optimizer(calibration_path_);
       if (cfg_.method == "scadann") {
@@ -146,8 +149,10 @@ void OnlineAdapter::work(OnlineJob job) {
         r.summary = fmt::format("mv from the calibration model: {} epochs", res.epochs);
       }
       if (cfg_.target_bn) {
-        adabn(*net, job.train);
-        r.summary += "; batch-norm statistics of the session";
+        // Shrunk towards its own statistics (of the batches it trained on), as the first
+        // response's are towards the calibration's.
+        adabn(*net, job.train, bn);
+        r.summary += fmt::format("; batch-norm statistics {:.0f} % of the way to the session's", 100 * bn.target_weight);
       }
     }
     if (job.sabotage) {  // the test hook: a broken model the guard must refuse

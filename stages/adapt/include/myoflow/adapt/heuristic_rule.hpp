@@ -6,8 +6,8 @@
 // its 5 s gesture holds. The rule keeps those proportions to the hold and never goes above them:
 //
 //   hold  = median length of the source's label runs (consecutive windows of one recording with
-//           one label), in segments;
-//   scale = min(1, hold * hop_s / paper_hold_s)                       (paper_hold_s = 5 s)
+//           one label), in windows; the time such a run spans is (hold - 1) * hop_s + window_s;
+//   scale = min(1, ((hold - 1) * hop_s + window_s) / paper_hold_s)    (paper_hold_s = 5 s)
 //   W     = max(1, round(scale * 1.5 s / hop_s))                      window / buffer
 //   L     = max(1, round(scale * 2 s / hop_s))                        both longest kept instabilities
 //   lag   = median over runs of the segments at a run's start before the calibration model first
@@ -17,7 +17,8 @@
 //           max(1, round(scale * 0.5 s / hop_s)) widened to cover the lag, never above 0.5 s;
 //   theta = the paper's 0.65 (not a length; the paper's value for its evaluation sessions).
 //
-// A 5 s-hold source at a 50 ms hop gives the paper's 30 / 40 / 10 back; 1.5 s holds give 9 / 12 / 3.
+// 5 s holds (97 windows of 150 ms at a 50 ms hop, 3DC's recordings at 1000 Hz) give the paper's
+// 30 / 40 / 10 back; 1.5 s holds (28 such windows, kanoga's motion files) give 9 / 12 / 3.
 // Lengths are whole segments; the conversion uses the hop the windows were made with.
 
 #include <cstddef>
@@ -53,13 +54,15 @@ struct HeuristicRule {
 CalibrationHolds calibration_holds(std::span<const std::int32_t> labels, std::span<const std::int32_t> recording,
                                    std::span<const std::int32_t> predicted = {});
 
-/// The heuristic's config from the holds (rule above). Throws Error(usage) if hop_s <= 0 or
-/// holds.hold <= 0.
-relabel::StabilityConfig heuristic_from_holds(const CalibrationHolds& holds, double hop_s, const HeuristicRule& rule = {});
+/// The heuristic's config from the holds (rule above); hop_s and window_s: the windows' hop and
+/// length in seconds. Throws Error(usage) if either is not positive or holds.hold <= 0.
+relabel::StabilityConfig heuristic_from_holds(const CalibrationHolds& holds, double hop_s, double window_s,
+                                              const HeuristicRule& rule = {});
 
 /// The rule on a labelled calibration session and the model trained on it (eval-mode argmax;
 /// the network's weights and statistics are not changed).
 relabel::StabilityConfig heuristic_from_calibration(const Dataset& source, model::Network& net, double hop_s,
-                                                    const HeuristicRule& rule = {}, CalibrationHolds* holds = nullptr);
+                                                    double window_s, const HeuristicRule& rule = {},
+                                                    CalibrationHolds* holds = nullptr);
 
 }  // namespace myoflow::adapt

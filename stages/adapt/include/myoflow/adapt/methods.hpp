@@ -56,6 +56,10 @@ struct AdaBnConfig {
   int epochs = 5;           // last_batch only
   std::size_t batch = 128;  // last_batch only (drop_last, shuffled)
   std::uint64_t seed = 1;
+  // full_target only: each layer's running statistics become w * target + (1 - w) * its own
+  // (the calibration's), w = target_weight in (0, 1]; 1 is AdaBN. A shrinkage estimate for a
+  // target of few windows, whose statistics hold only a few gestures (online_adapter.hpp).
+  double target_weight = 1.0;
 };
 void adabn(model::Network& net, const Examples& target, const AdaBnConfig& cfg = {});
 

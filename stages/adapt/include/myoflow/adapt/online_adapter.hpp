@@ -7,7 +7,9 @@
 //     a model adapted on another donning; earlier sessions join through the replay side only
 //     (their windows with the pseudo-labels they were given online);
 //   - a first response is AdaBN of the calibration model on the session's first windows: no
-//     training, so it serves within seconds of a new donning;
+//     training, so it serves within seconds of a new donning; its statistics are shrunk towards
+//     the calibration's while the session is short (prior_windows), since a few seconds hold
+//     only a few gestures;
 //   - an adaptation runs the stage's method on the session's windows so far, less the newest
 //     `hold_out` share, which the guard keeps as label-free evidence on this session.
 // Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
@@ -42,6 +44,10 @@ struct OnlineConfig {
   relabel::StabilityConfig evidence;   // the guard's stability measure on held-out windows
   GuardConfig guard;
   bool start_bound = true;  // also bound the source accuracy against the calibration model
+  // Batch-norm statistics of a session of n windows are w = n / (n + prior_windows) of the way
+  // from the calibration's to the session's (0: all the way, plain AdaBN). The stage sets it to
+  // one cycle of the calibration session through its gestures (classes x median hold).
+  double prior_windows = 0;
   bool target_bn = true;  // re-estimate a trained candidate's batch-norm statistics on the session
 };
 
