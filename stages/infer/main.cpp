@@ -222,18 +222,37 @@ void run(Node& node) {
         version = current->meta().model_version;
         ++swaps;
       }
-      if (f->n_values > 0 && f->feature_set != set_id) {
+      const auto finish = [&] {
+        log::info("end of stream: {} bad frames, {} frames that do not fit the model's rate or window, {} frames of "
+                  "other sets, {} model swaps, {} updates rejected",
+                  bad_frames, unfit_frames, other_sets, swaps, bad_updates + worker.rejected());
+        node.stop();
+      };
+      const bool ours = f->n_values > 0 && f->feature_set == set_id;
+      if (f->n_values > 0 && !ours) {
         ++other_sets;
-        continue;
+        if (!last) continue;
       }
       auto pr = out.loan();
-      if (!pr) continue;  // counted on the port
+      // The end-of-stream marker must go out: a full pool frees as subscribers release chunks,
+      // so it is asked for again for up to a second. Without it, infer still ends (downstream
+      // then ends by its own timeout) instead of waiting for a stream that is over.
+      for (int i = 0; !pr && last && i < 100 && node.running(); ++i) {
+        node.wait(10'000'000);
+        pr = out.loan();
+      }
+      if (!pr) {  // counted on the port
+        if (!last) continue;
+        log::error("no shared-memory chunk for the end-of-stream marker after 1 s: it is not sent");
+        finish();
+        break;
+      }
       continue_trace(pr->hdr, f->hdr, node.stage_id(), f.t_taken_ns());
       pr->window_index = f->window_index;
       pr->model_version = version;
       pr->n_classes = static_cast<std::uint32_t>(n_classes);
       std::int32_t g = -1;
-      if (f->n_values > 0) {
+      if (ours) {
         if (f->sample_rate_hz != fit.rate_hz || f->window_samples != fit.window_samples || version != fit.version) {
           fit = {f->sample_rate_hz, f->window_samples, version, model::stream_mismatch(current->meta(), f->sample_rate_hz,
                                                                                    f->window_samples)};
@@ -264,10 +283,7 @@ void run(Node& node) {
       std::copy(probabilities.begin(), probabilities.end(), pr->probabilities);
       std::move(pr).publish();
       if (last) {
-        log::info("end of stream: {} bad frames, {} frames that do not fit the model's rate or window, {} frames of "
-                  "other sets, {} model swaps, {} updates rejected",
-                  bad_frames, unfit_frames, other_sets, swaps, bad_updates + worker.rejected());
-        node.stop();
+        finish();
         break;
       }
     }
