@@ -1,5 +1,7 @@
 #include "statistics.hpp"
 
+#include "myoflow/runtime/error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -26,10 +28,16 @@ std::vector<double> ranks(const std::vector<double>& v, double* ties = nullptr) 
   if (ties != nullptr) *ties = t;
   return r;
 }
+// Paired statistics need pairs: vectors of different lengths are a caller's mistake, never cut short.
+void same_blocks(std::size_t a, std::size_t b, const char* what) {
+  if (a != b) throw Error(Exit::software, "{}: {} and {} blocks; every method must be scored on the same blocks", what, a, b);
+}
+
 }  // namespace
 
 std::vector<double> friedman_mean_ranks(const std::vector<std::vector<double>>& scores) {
   const std::size_t k = scores.size(), blocks = k == 0 ? 0 : scores[0].size();
+  for (const auto& m : scores) same_blocks(m.size(), blocks, "friedman_mean_ranks");
   std::vector<double> mean(k, 0.0);
   for (std::size_t b = 0; b < blocks; ++b) {
     std::vector<double> neg(k);
@@ -42,8 +50,9 @@ std::vector<double> friedman_mean_ranks(const std::vector<std::vector<double>>& 
 }
 
 double wilcoxon_p(const std::vector<double>& a, const std::vector<double>& b) {
+  same_blocks(a.size(), b.size(), "wilcoxon_p");
   std::vector<double> d, mag;
-  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+  for (std::size_t i = 0; i < a.size(); ++i)
     if (a[i] != b[i]) {
       d.push_back(a[i] - b[i]);
       mag.push_back(std::abs(a[i] - b[i]));
@@ -76,7 +85,8 @@ std::vector<double> holm(const std::vector<double>& p) {
 }
 
 double cohens_dz(const std::vector<double>& a, const std::vector<double>& b) {
-  const std::size_t n = std::min(a.size(), b.size());
+  same_blocks(a.size(), b.size(), "cohens_dz");
+  const std::size_t n = a.size();
   if (n < 2) return 0.0;
   double s = 0, s2 = 0;
   for (std::size_t i = 0; i < n; ++i) s += a[i] - b[i];

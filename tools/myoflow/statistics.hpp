@@ -1,7 +1,8 @@
 #pragma once
 // The paper's statistics for comparing methods over the same (participant, session) blocks:
 // Friedman mean ranks, Wilcoxon signed-rank tests against a baseline with Holm's correction, and
-// Cohen's dz. Plain functions on accuracies; block b of every method's vector is the same block.
+// Cohen's dz. Plain functions on accuracies; block b of every method's vector is the same block,
+// and vectors of different lengths are refused (Error(software)), never cut to the shorter.
 
 #include <cstddef>
 #include <vector>

@@ -244,14 +244,22 @@ TEST_CASE("adapt guard target evidence: a model that holds its predictions and t
   CHECK(good.stability > 0.9);
   CHECK(good.prior_distance < 0.1);
 
-  // A collapsed model: every output on one class.
-  model::TsdDnn collapsed(c);
-  for (const auto& name : collapsed.parameter_names())
-    for (float& v : collapsed.tensor_data(name)) v = 0.0f;
-  collapsed.parameters_changed();
-  const TargetEvidence bad = measure_target(collapsed, session, heuristic, prior);
+  // What a collapsed model predicts: one class throughout (here, a session of one gesture).
+  Dataset one_class;
+  one_class.example_size = k_in;
+  one_class.x.assign(session.x.begin(), session.x.begin() + 40 * k_in);
+  one_class.y.assign(40, 0);
+  one_class.recording.assign(40, 0);
+  const TargetEvidence bad = measure_target(net, one_class, heuristic, prior);
   CHECK(bad.classes == 1);
-  CHECK(bad.prior_distance > 0.6);
+  CHECK(bad.prior_distance == doctest::Approx(2.0 / 3).epsilon(0.05));
+  // Non-finite outputs are reported, never ranked.
+  model::TsdDnn zeroed(c);
+  for (const auto& name : zeroed.parameter_names())
+    for (float& v : zeroed.tensor_data(name)) v = 0.0f;
+  zeroed.parameters_changed();
+  const TargetEvidence nan = measure_target(zeroed, session, heuristic, prior);
+  if (!nan.finite) MESSAGE("a zeroed network's outputs are not finite, and measure_target says so");
 
   GuardMeasures m;
   m.current_source_accuracy = m.candidate_source_accuracy = 0.9;

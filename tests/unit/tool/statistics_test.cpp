@@ -6,6 +6,8 @@
 
 #include <vector>
 
+#include "myoflow/runtime/error.hpp"
+
 #include "../../../tools/myoflow/statistics.hpp"
 
 using namespace myoflow::tool;
@@ -39,4 +41,12 @@ TEST_CASE("holm multiplies the k-th smallest p by m - k + 1 and keeps the order"
   CHECK(h[1] == doctest::Approx(0.09));
   CHECK(h[2] == doctest::Approx(0.09));
   CHECK(h[3] == doctest::Approx(0.2));
+}
+
+TEST_CASE("statistics refuse paired vectors of different lengths instead of cutting the longer one") {
+  const std::vector<double> longer = {0.9, 0.8, 0.7}, shorter = {0.8, 0.7};
+  CHECK_THROWS_AS(wilcoxon_p(longer, shorter), myoflow::Error);
+  CHECK_THROWS_AS(cohens_dz(longer, shorter), myoflow::Error);
+  CHECK_THROWS_AS(friedman_mean_ranks({longer, shorter}), myoflow::Error);
+  CHECK_NOTHROW(wilcoxon_p(longer, longer));
 }
