@@ -15,7 +15,8 @@
 # trains on its own thread and keeps up, so nothing is dropped; a loss would be counted as a gap.
 # adapt is respawned if it dies (it resumes from its store) and is not required: the live path
 # goes on without it.
-# adapt.policy=every:<s> adapts every <s> seconds of new data (end: once at the end of the stream).
+# adapt.policy=every:<s> adapts the calibration model on the session so far every <s> seconds of
+# its data, after a first response at 5 s (adapt.first_response_s); end: once at the end of the stream.
 graph: selfcal
 settings:
   roudi: auto
