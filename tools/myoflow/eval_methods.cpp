@@ -87,7 +87,7 @@ std::vector<std::int32_t> run_method(const std::string& m, model::Network& net, 
     const auto has = [&](const char* part) { return parts.find(part) != std::string::npos; };
     adapt::ScadannConfig c;
     adapt::CalibrationHolds holds;
-    c.heuristic = adapt::heuristic_from_calibration(*in.source, net, in.hop_s, {}, &holds);
+    c.heuristic = adapt::heuristic_from_calibration(*in.source, net, in.hop_s, in.window_s, {}, &holds);
     log::debug("{}: calibration holds {} segments (median of {} runs), lag {}; window {}, longest instability {}, "
                "look-back {} ({} segments)", m, holds.hold, holds.runs, holds.lag, c.heuristic.window,
                c.heuristic.max_unstable, c.heuristic.look_back ? "on" : "off", c.heuristic.look_back_segments);

@@ -30,7 +30,9 @@ struct MethodInputs {
   // mv, scadann: pseudo-label the session as one sequence (look-back on), or every recording on
   // its own with no look-back (the reference's training-session protocol).
   bool per_recording = false;
-  double hop_s = 0.05;  // seconds between consecutive windows (scadann-cal*: the lengths rule)
+  // scadann-bn, scadann-cal*: the windows' hop and length in seconds (the lengths rule); kanoga's
+  // 30 / 10 samples at 200 Hz and 3DC's 150 / 50 at 1000 Hz alike.
+  double hop_s = 0.05, window_s = 0.15;
 };
 
 /// Runs method `name` on `net`; returns the pseudo-labels it made (class index per target

@@ -64,12 +64,13 @@ Dataset blobs(std::size_t runs, double shift, std::uint64_t seed) {
 TEST_SUITE("adapt") {
 
 TEST_CASE("heuristic rule: 5 s holds give the paper's lengths, with look-back when predictions trail") {
-  const Sequence s = holds_of(12, 100, 4);  // 5 s at 50 ms, 0.2 s lag
+  // 3DC's 5 s recordings at 1000 Hz: 97 windows of 150 ms at a 50 ms hop; a 0.2 s lag.
+  const Sequence s = holds_of(12, 97, 4);
   const CalibrationHolds h = calibration_holds(s.labels, s.recording, s.predicted);
   CHECK(h.runs == 12);
-  CHECK(h.hold == 100);
+  CHECK(h.hold == 97);
   CHECK(h.lag == 4);
-  const relabel::StabilityConfig c = heuristic_from_holds(h, 0.05);
+  const relabel::StabilityConfig c = heuristic_from_holds(h, 0.05, 0.15);
   CHECK(c.window == 30);
   CHECK(c.max_unstable == 40);
   CHECK(c.max_unstable_transition == 40);
@@ -77,16 +78,16 @@ TEST_CASE("heuristic rule: 5 s holds give the paper's lengths, with look-back wh
   CHECK(c.look_back_segments == 10);
   CHECK(c.threshold == doctest::Approx(0.65));
   // The same holds recorded in one stream (the label changes inside a recording).
-  const Sequence one = holds_of(12, 100, 4, true);
-  CHECK(calibration_holds(one.labels, one.recording, one.predicted).hold == 100);
+  const Sequence one = holds_of(12, 97, 4, true);
+  CHECK(calibration_holds(one.labels, one.recording, one.predicted).hold == 97);
 }
 
 TEST_CASE("heuristic rule: 1.5 s holds give shorter lengths; no lag, no look-back") {
-  const Sequence s = holds_of(16, 30, 0);
+  const Sequence s = holds_of(16, 28, 0);  // kanoga's 1.5 s motion files: 28 windows
   const CalibrationHolds h = calibration_holds(s.labels, s.recording, s.predicted);
-  CHECK(h.hold == 30);
+  CHECK(h.hold == 28);
   CHECK(h.lag == 0);
-  const relabel::StabilityConfig c = heuristic_from_holds(h, 0.05);
+  const relabel::StabilityConfig c = heuristic_from_holds(h, 0.05, 0.15);
   CHECK(c.window == 9);        // 0.45 s
   CHECK(c.max_unstable == 12);  // 0.6 s
   CHECK(c.max_unstable_transition == 12);
@@ -94,9 +95,10 @@ TEST_CASE("heuristic rule: 1.5 s holds give shorter lengths; no lag, no look-bac
   CHECK(c.look_back_segments == 3);
   // One hop of lag is below 0.1 s: still no look-back; a lag longer than the scaled look-back
   // widens it (to the lag, never above 0.5 s).
-  CHECK_FALSE(heuristic_from_holds(calibration_holds(s.labels, s.recording, holds_of(16, 30, 1).predicted), 0.05).look_back);
+  CHECK_FALSE(heuristic_from_holds(calibration_holds(s.labels, s.recording, holds_of(16, 28, 1).predicted), 0.05, 0.15)
+                    .look_back);
   const relabel::StabilityConfig lagging =
-      heuristic_from_holds(calibration_holds(s.labels, s.recording, holds_of(16, 30, 6).predicted), 0.05);
+      heuristic_from_holds(calibration_holds(s.labels, s.recording, holds_of(16, 28, 6).predicted), 0.05, 0.15);
   CHECK(lagging.look_back);
   CHECK(lagging.look_back_segments == 6);
 }
@@ -106,12 +108,12 @@ TEST_CASE("heuristic rule: longer holds and other hops keep the paper's lengths 
   CalibrationHolds h;
   h.hold = 200;
   h.lag = 0;
-  relabel::StabilityConfig c = heuristic_from_holds(h, 0.05);
+  relabel::StabilityConfig c = heuristic_from_holds(h, 0.05, 0.15);
   CHECK(c.window == 30);
   CHECK(c.max_unstable == 40);
   // 5 s holds at a 25 ms hop: the same seconds in twice the segments.
-  h.hold = 200;
-  c = heuristic_from_holds(h, 0.025);
+  h.hold = 195;
+  c = heuristic_from_holds(h, 0.025, 0.15);
   CHECK(c.window == 60);
   CHECK(c.max_unstable == 80);
   CHECK(c.look_back_segments == 20);
@@ -124,9 +126,10 @@ TEST_CASE("heuristic rule: longer holds and other hops keep the paper's lengths 
 
 TEST_CASE("heuristic rule: errors") {
   CalibrationHolds h;
-  CHECK_THROWS_AS(heuristic_from_holds(h, 0.05), Error);  // no hold
+  CHECK_THROWS_AS(heuristic_from_holds(h, 0.05, 0.15), Error);  // no hold
   h.hold = 30;
-  CHECK_THROWS_AS(heuristic_from_holds(h, 0.0), Error);
+  CHECK_THROWS_AS(heuristic_from_holds(h, 0.0, 0.15), Error);
+  CHECK_THROWS_AS(heuristic_from_holds(h, 0.05, 0.0), Error);
   CHECK_THROWS_AS(calibration_holds({}, {}), Error);
   const std::vector<std::int32_t> a = {0, 1}, b = {0};
   CHECK_THROWS_AS(calibration_holds(a, b), Error);
@@ -152,10 +155,10 @@ TEST_CASE("scadann with calibration lengths and target statistics runs and reads
   base.snapshot(trained);
   CalibrationHolds holds;
   ScadannConfig c;
-  c.heuristic = heuristic_from_calibration(source, base, 0.05, {}, &holds);
-  CHECK(holds.hold == 40);  // 2 s holds: 12, 16 segments
-  CHECK(c.heuristic.window == 12);
-  CHECK(c.heuristic.max_unstable == 16);
+  c.heuristic = heuristic_from_calibration(source, base, 0.05, 0.15, {}, &holds);
+  CHECK(holds.hold == 40);  // 2.1 s holds: 13, 17 segments
+  CHECK(c.heuristic.window == 13);
+  CHECK(c.heuristic.max_unstable == 17);
   c.dann.fit = f;
   c.fit = fit_config(32, 0.2);
   c.fit.max_epochs = 4;
