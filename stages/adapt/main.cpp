@@ -97,7 +97,7 @@ std::vector<ParamSpec> specs() {
       {"guard_min_class_ratio", "0.5", "it must predict at least this share of the classes the current model predicts"},
       {"guard_max_stability_drop", "1", "on the held-out session windows, the share the stability heuristic keeps "
                                            "may fall by at most this below the served model's (1: measured, not used; docs/selfcal.md)"},
-      {"guard_max_prior_increase", "0.1", "and the distance of the predicted class shares to the calibration prior "
+      {"guard_max_prior_increase", "0", "and the distance of the predicted class shares to the calibration prior "
                                           "(total variation) may grow by at most this"},
       {"guard_val_fraction", "0.1", "share of the source held out (never trained on) for the guard"},
       {"threshold", "0.65", "scadann: stability threshold of its own relabelling (0.85 for 7 classes)"},

@@ -41,7 +41,7 @@ struct GuardConfig {
   // Share of windows the heuristic keeps, absolute. 1: reported, never refuses (the default of
   // the stage: on the bundled days it refused candidates that gained 20 points, see docs/selfcal.md).
   double max_stability_drop = 0.05;
-  double max_prior_increase = 0.10;  // total-variation distance to the calibration class prior
+  double max_prior_increase = 0.0;  // total-variation distance to the calibration class prior: no farther than the served
 };
 
 /// Label-free evidence of one model on windows of the served session.
