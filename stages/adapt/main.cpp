@@ -72,7 +72,9 @@ std::vector<ParamSpec> specs() {
        "load model_file and the store's models even where another user could have written them (docs/reliability.md)"},
       {"store", "adapt-store", "directory of the session store, accepted models (models/) and rejected ones (rejected/)"},
       {"store_max_bytes", "0", "quota of the session store file; 0 = none (a full disk is reported the same way)"},
-      {"method", "scadann", "adaptation: scadann, dann, mv, adabn (every one starts from model_file)"},
+      {"method", "scadann-bn", "adaptation, every one from model_file: scadann-bn (SCADANN with the heuristic's lengths "
+                               "from the calibration session and the session's batch-norm statistics; docs/adaptation.md), "
+                               "scadann (the lengths below), dann, mv, adabn"},
       {"policy", "start:20,every:30", "within the served session: start:<s>,every:<s> or every:<s> (seconds of its data); "
                                       "end (at end of stream); command (<store>/adapt.now appears); session (at the end "
                                       "of each session, served on the next: for comparison)"},
@@ -215,6 +217,17 @@ void run(Node& node) {
     log::info("batch-norm statistics of a session of n windows: n / (n + {:.0f}) of the way from the calibration's "
               "({} classes x a median hold of {:.1f} s in the calibration session)",
               oc.prior_windows, classes.size(), holds.hold * hop_s);
+  }
+  if (oc.method == "scadann-bn") {
+    // The heuristic's lengths from the calibration session and its model (heuristic_rule.hpp).
+    adapt::CalibrationHolds h;
+    auto net = model::network_from_model_file(calibration);
+    const double window_s = calibration.meta.window_ms > 0 ? calibration.meta.window_ms / 1e3 : hop_s;
+    oc.heuristic = adapt::heuristic_from_calibration(source, *net, hop_s, window_s, {}, &h);
+    log::info("scadann-bn: calibration holds of {:.1f} s (median of {} runs), predictions trailing by {:.2f} s: window {} "
+              "segments, longest kept instability {}, look-back {}", h.hold * hop_s, h.runs, h.lag * hop_s,
+              oc.heuristic.window, oc.heuristic.max_unstable,
+              oc.heuristic.look_back ? fmt::format("{} segments", oc.heuristic.look_back_segments) : std::string("off"));
   }
   adapt::OnlineAdapter adapter(oc, calibration, calibration_path, served, adapt::select(source, split.train),
                                adapt::select(source, split.validation));

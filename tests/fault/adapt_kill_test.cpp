@@ -22,7 +22,7 @@ TEST_CASE("an adapt killed while it trains resumes from its store and never serv
   Launch l(dir, std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/selfcal.yaml",
            {"adapt.source=" + dir + "/src", "adapt.model_file=" + dir + "/m.myom", "adapt.store=" + store,
             "infer.model_file=" + dir + "/m.myom", "adapt.policy=every:30", "adapt.first_response_s=0", "adapt.max_epochs=5",
-            "adapt.guard_max_drop=0.2", "ingest.source=bundled:?split=test&cycles=0-1", "ingest.pace=x10"});
+            "adapt.guard_max_drop=0.2", "adapt.guard_max_prior_increase=0.1", "ingest.source=bundled:?split=test&cycles=0-1", "ingest.pace=x10"});
 
   // Kill adapt while its first candidate trains: after "adaptation 1 ..." and before its outcome.
   const std::string adapt_log = l.work + "/adapt.log";

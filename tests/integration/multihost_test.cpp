@@ -248,7 +248,8 @@ TEST_CASE("two hosts: the live path on one, relabel and adapt on the other, an a
     // As selfcal_test.cpp: adapt every 60 s of data (about 6 s at pace x10), 5 epochs; a genuine
     // 5-epoch candidate may lose a few points of source accuracy, so the guard's bound lets it through.
     return std::vector<std::string>{"settings.data_dir=" + data, "settings.log_dir=" + dir + "/logs-" + name,
-                                    "adapt.policy=every:60", "adapt.max_epochs=5", "adapt.guard_max_drop=0.2"};
+                                    "adapt.policy=every:60", "adapt.max_epochs=5", "adapt.guard_max_drop=0.2",
+                                    "adapt.guard_max_prior_increase=0.1"};
   };
   // The trainer first: its inputs come from the armband, which starts streaming once its own nodes are ready.
   ChildProcess trainer = hosts->launch(hosts->b, graph, "trainer", "mfb", extra("trainer"), 200);

@@ -104,7 +104,10 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
        // A genuine 5-epoch candidate can lose a few points of source accuracy, more or less
        // depending on which windows had arrived when it started; the guard's refusal is tested
        // with the broken candidate, so the bound here only has to let a real one through.
-       "adapt.guard_max_drop=0.2"},
+       "adapt.guard_max_drop=0.2",
+       // Likewise the target evidence: on the calibration session itself (this block) a genuine
+       // candidate's class shares can move a little either way.
+       "adapt.guard_max_prior_increase=0.1"},
       o);
   // Once the first (broken) candidate is refused, kill adapt: the launcher respawns it and it
   // resumes from its store while the stream goes on.

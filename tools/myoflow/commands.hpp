@@ -20,7 +20,7 @@ struct DemoOptions {
   bool cross_day = false;    // the bundled Kanoga days instead of the 3DC participant's two blocks
   std::string train_source;  // calibration, the labelled session; "" = the profile's
   std::string source;        // the unlabelled session(s); "" = the profile's
-  std::string method = "scadann";  // "off": no relabel, no adapt, the start model serves throughout
+  std::string method = "scadann-bn";  // "off": no relabel, no adapt, the start model serves throughout
   std::string policy;              // adapt.policy; "" = every:60 (3DC), session (cross-day)
   int epochs = 0;                  // adapt.max_epochs; 0 = 5 (3DC), 30 (cross-day)
   std::string transport = "iox";   // of every edge

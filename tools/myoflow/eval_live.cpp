@@ -33,7 +33,7 @@ namespace {
 // The offline row that runs what the live stage runs: the stage's SCADANN uses the demo's
 // heuristic lengths for 1.5-s gestures (0.5 s, 1 s, look-back 0.25 s).
 std::string offline_twin(const std::string& live_method) {
-  if (live_method == "scadann") return "scadann-short";
+  if (live_method == "scadann") return "scadann-short";  // scadann-bn and the others are their own twins
   return live_method;
 }
 
@@ -96,7 +96,7 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
 int run_kanoga_live(const EvaluateOptions& given) {
   EvaluateOptions o = given;
   if (o.data == "bundled") o.data = MYOFLOW_BUNDLED_KANOGA;
-  const std::string method = o.methods.empty() ? "scadann" : o.methods.front();
+  const std::string method = o.methods.empty() ? "scadann-bn" : o.methods.front();
   if (o.methods.size() > 1) throw Error(Exit::usage, "kanoga-live runs one method (--methods {})", method);
   std::vector<int> subjects = o.subjects, days = o.days;
   if (o.quick && !o.lists_given) {  // the bundled subject's two unlabelled days
@@ -222,7 +222,6 @@ int run_kanoga_live(const EvaluateOptions& given) {
     each.emplace_back(fmt::format("subject {} day {}", x.subject, x.day),
                       std::vector<std::string>{x.kind, x.accepted ? "accepted" : "rejected", fmt::format("{:+.2f}", 100 * x.delta)});
   report.text_table("kanoga-live: every candidate", {"kind", "verdict", "true change (points)"}, each);
-  fmt::print("{}", report.markdown);
   report.write(o.out_dir, "kanoga-live");
   log::info("kanoga-live: the graphs' logs and dumps are in {}", work);
   return 0;

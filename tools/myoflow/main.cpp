@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--source", demo.source,
                        "source URI of the ingest stage, the unlabelled session(s) (default: bundled:?split=test, or "
                        "Kanoga days 2 and 3)");
-  demo_cmd->add_option("--method", demo.method, "adaptation method: scadann, dann, mv, adabn, or off (the start model serves throughout)")
+  demo_cmd->add_option("--method", demo.method, "adaptation method: scadann-bn, scadann, dann, mv, adabn, or off (the start model serves throughout)")
       ->capture_default_str();
   demo_cmd->add_option("--policy", demo.policy,
                        "when adapt adapts: start:<s>,every:<s> or every:<s> (seconds of the session's data), end, command, "

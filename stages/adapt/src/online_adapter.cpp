@@ -31,7 +31,7 @@ Examples concat_examples(const Examples& a, const Examples& b) {
 }  // namespace
 
 const std::vector<std::string>& online_methods() {
-  static const std::vector<std::string> names = {"scadann", "dann", "mv", "adabn"};
+  static const std::vector<std::string> names = {"scadann-bn", "scadann", "dann", "mv", "adabn"};
   return names;
 }
 
@@ -124,16 +124,19 @@ void OnlineAdapter::work(OnlineJob job) {
                               "windows", 100 * bn.target_weight, job.train.size());
     } else {
       const auto resume = load_optimizer(calibration_path_);
-      if (cfg_.method == "scadann") {
+      if (cfg_.method == "scadann" || cfg_.method == "scadann-bn") {
         ScadannConfig c;
         c.dann.fit = fit(c.dann.fit, resume);
         c.fit = fit(c.fit, nullptr);
         c.heuristic = cfg_.heuristic;
+        // scadann-bn: the session's statistics before step 2 labels it (methods.hpp); its
+        // statistics after step 3 are target_bn's below.
+        c.bn_before_labels = cfg_.method == "scadann-bn";
         const auto res = scadann(*net, source_train_, job.train, replay_, c);
         r.optimizer = res.step3.best_epoch >= 0 ? res.step3.optimizer : res.dann.optimizer;
-        r.summary = fmt::format("scadann from the calibration model: dann {} epochs; {} of {} windows pseudo-labelled; "
+        r.summary = fmt::format("{} from the calibration model: dann {} epochs; {} of {} windows pseudo-labelled; "
                                 "step 3 {} epochs with {} replayed windows",
-                                res.dann.epochs, res.pseudo_labelled.size(), job.train.size(), res.step3.epochs,
+                                cfg_.method, res.dann.epochs, res.pseudo_labelled.size(), job.train.size(), res.step3.epochs,
                                 replay_windows());
       } else if (cfg_.method == "dann") {
         DannConfig c;

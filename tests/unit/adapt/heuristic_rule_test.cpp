@@ -82,7 +82,7 @@ TEST_CASE("heuristic rule: 5 s holds give the paper's lengths, with look-back wh
   CHECK(calibration_holds(one.labels, one.recording, one.predicted).hold == 97);
 }
 
-TEST_CASE("heuristic rule: 1.5 s holds give shorter lengths; no lag, no look-back") {
+TEST_CASE("heuristic rule: 1.5 s holds give shorter lengths, no lag gives no look-back") {
   const Sequence s = holds_of(16, 28, 0);  // kanoga's 1.5 s motion files: 28 windows
   const CalibrationHolds h = calibration_holds(s.labels, s.recording, s.predicted);
   CHECK(h.hold == 28);

@@ -35,12 +35,12 @@
 namespace myoflow::adapt {
 
 struct OnlineConfig {
-  std::string method = "scadann";  // scadann, dann, mv, adabn
+  std::string method = "scadann-bn";  // scadann-bn, scadann, dann, mv, adabn
   int max_epochs = 0;              // 0: the method's default
   int patience = 0;
   std::uint64_t seed = 1;
   int nice = 10;                      // of the worker thread
-  relabel::StabilityConfig heuristic;  // scadann's own relabelling (step 2)
+  relabel::StabilityConfig heuristic;  // scadann's own relabelling (step 2); scadann-bn: from the calibration
   relabel::StabilityConfig evidence;   // the guard's stability measure on held-out windows
   GuardConfig guard;
   bool start_bound = true;  // also bound the source accuracy against the calibration model
