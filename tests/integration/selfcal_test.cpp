@@ -198,7 +198,7 @@ TEST_CASE("the self-calibration graph swaps in an adapted model live, loses no w
   CHECK(resumed_windows + 1 >= had);
   CHECK(resumed_windows <= had);
   CHECK(had + 500 > windows);
-  CHECK(find(resumed, R"(adaptation 1 \(command\): scadann on (\d+) windows)") == std::to_string(resumed_windows));
+  CHECK(find(resumed, R"(adaptation 1 \(command\): scadann-bn on (\d+) windows)") == std::to_string(resumed_windows));
   CHECK_FALSE(fs::exists(store + "/adapt.now"));
 
   // A corrupted store is quarantined, and the records before the damage are kept.
