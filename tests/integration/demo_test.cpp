@@ -112,11 +112,11 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   CHECK(std::filesystem::exists(dir + "/kanoga-live.md"));
   CHECK(std::filesystem::exists(dir + "/kanoga-live.csv"));
   // Both bundled days, every window of each scored on both branches.
-  const std::regex day(R"(\| subject 1 day (\d) \| ([0-9.]+) \| ([0-9.]+) \| ([-+][0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \| (\d+) \|)");
+  const std::regex day(R"(\| subject 1 day (\d) \| ([0-9.]+) \| ([0-9.]+) \| ([-+][0-9.]+) \|[^\n]*\| (\d+) \|\n)");
   std::size_t days = 0;
   for (auto it = std::sregex_iterator(out.begin(), out.end(), day); it != std::sregex_iterator(); ++it) {
     ++days;
-    CHECK((*it)[8] == "896");
+    CHECK((*it)[5] == "896");
   }
   CHECK(days == 2);
   // The loop's purpose: over the two re-donnings the served model beats the day-1 model left alone.

@@ -44,11 +44,13 @@ struct LiveScore {
 struct LiveScores {
   std::map<std::int64_t, std::map<std::int64_t, LiveScore>> by_version;  // session -> version -> score
   std::map<std::int64_t, LiveScore> by_session;
+  std::map<std::int64_t, LiveScore> by_session_tail;  // a session's windows after its first tail_from[session]
   LiveScore all;
   std::uint64_t unmatched = 0, served_windows = 0, static_windows = 0;
 };
 /// Reads <dir>/served/predictions.npy and <dir>/static/predictions.npy (the sinks' dumps).
-LiveScores score_live_run(const std::string& dir);
+/// tail_from: per session, how many of its first windows come before its tail (by_session_tail).
+LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from = {});
 
 struct BenchTransportOptions {
   int count = 2000;

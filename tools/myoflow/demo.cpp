@@ -187,10 +187,13 @@ void LiveScore::add(std::int32_t label, std::int32_t served, std::int32_t fixed)
   static_right += fixed == label;
 }
 
-LiveScores score_live_run(const std::string& dir) {
+LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from) {
   const auto served = read_predictions(dir + "/served/predictions.npy");
   const auto fixed = read_predictions(dir + "/static/predictions.npy");
   LiveScores out;
+  std::map<std::int64_t, std::int64_t> first;  // session -> its first window index (numbers run on across sessions)
+  for (const auto& [key, s] : served)
+    if (!first.count(key.first)) first[key.first] = key.second;  // the map is ordered by (session, window)
   for (const auto& [key, s] : served) {
     const auto f = fixed.find(key);
     if (f == fixed.end()) {
@@ -200,6 +203,8 @@ LiveScores score_live_run(const std::string& dir) {
     out.by_version[key.first][s.version].add(s.label, s.decision, f->second.decision);
     out.by_session[key.first].add(s.label, s.decision, f->second.decision);
     out.all.add(s.label, s.decision, f->second.decision);
+    if (const auto t = tail_from.find(key.first); t != tail_from.end() && key.second - first[key.first] >= t->second)
+      out.by_session_tail[key.first].add(s.label, s.decision, f->second.decision);
   }
   out.served_windows = served.size();
   out.static_windows = fixed.size();

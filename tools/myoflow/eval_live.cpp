@@ -110,6 +110,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
 
   struct Day {
     double live_static = 0, served = 0, off_none = 0, off_method = 0, off_recal = 0;
+    double tail_static = 0, tail_served = 0;  // over trials 3-4, the offline test windows
     std::uint64_t windows = 0;
   };
   std::vector<std::vector<Day>> rows(subjects.size(), std::vector<Day>(days.size()));
@@ -134,7 +135,18 @@ int run_kanoga_live(const EvaluateOptions& given) {
     progress.step(fmt::format("subject {} live", s));
     const auto j = judge_candidates(o, s, dir);
     judged.insert(judged.end(), j.begin(), j.end());
-    const LiveScores sc = score_live_run(dir);
+    // The offline protocol tests on trials 3 and 4, which the shuffled order plays after trials 1
+    // and 2 (it shuffles motions within a trial): a day's windows from the count of trials 1-2
+    // on are the same windows the offline figures are scored on.
+    std::map<std::int64_t, std::int64_t> tail_from;
+    for (const int day : days) {
+      DataSpec spec;
+      spec.features = "tsd";
+      spec.filter = "none";
+      spec.source = fmt::format("kanoga:{}?subject={}&day={}&trials=1,2", o.data, s, day);
+      tail_from[day] = static_cast<std::int64_t>(load_data(spec).data.size());
+    }
+    const LiveScores sc = score_live_run(dir, tail_from);
     if (sc.unmatched > 0 || sc.served_windows != sc.static_windows)
       throw Error(Exit::software, "subject {}: {} served windows without a static twin (logs in {})", s, sc.unmatched, dir);
     for (std::size_t di = 0; di < days.size(); ++di) {
@@ -143,6 +155,11 @@ int run_kanoga_live(const EvaluateOptions& given) {
       rows[si][di].live_static = it->second.static_percent() / 100;
       rows[si][di].served = it->second.served_percent() / 100;
       rows[si][di].windows = it->second.labelled;
+      const auto tail = sc.by_session_tail.find(days[di]);
+      if (tail != sc.by_session_tail.end()) {
+        rows[si][di].tail_static = tail->second.static_percent() / 100;
+        rows[si][di].tail_served = tail->second.served_percent() / 100;
+      }
     }
     const SubjectResult r = kanoga_subject(o, offline, days, s, progress);
     for (std::size_t di = 0; di < days.size(); ++di) {
@@ -156,7 +173,8 @@ int run_kanoga_live(const EvaluateOptions& given) {
 
   Report report;
   const std::vector<std::string> cols = {"static (live)", "served (live)", "served - static", "none (offline)",
-                                         twin + " (offline)", "recalibration (offline)", "windows"};
+                                         twin + " (offline)", "recalibration (offline)", "static (live, trials 3-4)",
+                                         "served (live, trials 3-4)", "windows"};
   auto cells = [](const std::vector<double>& v, std::uint64_t windows) {
     std::vector<std::string> c;
     for (std::size_t i = 0; i < v.size(); ++i) c.push_back(i == 2 ? fmt::format("{:+.2f}", 100 * v[i]) : fmt::format("{:.2f}", 100 * v[i]));
@@ -164,14 +182,15 @@ int run_kanoga_live(const EvaluateOptions& given) {
     return c;
   };
   std::vector<std::pair<std::string, std::vector<std::string>>> table;
-  std::vector<double> sum(6, 0.0);
+  std::vector<double> sum(8, 0.0);
   double worst = 1e9;
   std::size_t n = 0;
   std::uint64_t windows = 0;
   for (std::size_t si = 0; si < subjects.size(); ++si)
     for (std::size_t di = 0; di < days.size(); ++di) {
       const Day& x = rows[si][di];
-      const std::vector<double> v = {x.live_static, x.served, x.served - x.live_static, x.off_none, x.off_method, x.off_recal};
+      const std::vector<double> v = {x.live_static, x.served, x.served - x.live_static, x.off_none, x.off_method, x.off_recal,
+                                     x.tail_static, x.tail_served};
       table.emplace_back(fmt::format("subject {} day {}", subjects[si], days[di]), cells(v, x.windows));
       for (std::size_t c = 0; c < v.size(); ++c) sum[c] += v[c];
       worst = std::min(worst, x.served - x.live_static);
@@ -187,6 +206,8 @@ int run_kanoga_live(const EvaluateOptions& given) {
                     {{"served mean - static mean", {fmt::format("{:+.2f}", 100 * (sum[1] - sum[0]))}},
                      {"worst day, served - static", {fmt::format("{:+.2f}", 100 * worst)}},
                      {fmt::format("served mean - offline {} mean", twin), {fmt::format("{:+.2f}", 100 * (sum[1] - sum[4]))}},
+                     {fmt::format("served mean over trials 3-4 - offline {} mean (the same windows)", twin),
+                      {fmt::format("{:+.2f}", 100 * (sum[7] - sum[4]))}},
                      {"recalibration mean - served mean", {fmt::format("{:+.2f}", 100 * (sum[5] - sum[1]))}}});
   // The guard against ground truth.
   std::vector<std::pair<std::string, std::vector<std::string>>> guard;
