@@ -247,7 +247,7 @@ void run(Node& node) {
   if (fault != "none" && fault != "bad_model" && fault != "bad_first")
     throw Error(Exit::usage, "fault={} is not one of none, bad_model, bad_first", fault);
   const std::string trigger_file = store_dir + "/adapt.now";
-  log::info("policy {}; first response {} s after a new session's first window; newest {:.0f} % of the session held out "
+  log::info("policy {}; first response at {} s of a new session's data; newest {:.0f} % of the session held out "
             "for the guard", policy.describe(), first_s, 100 * hold_out);
 
   // The session store: replay what an earlier run of this stage kept.
@@ -363,7 +363,7 @@ void run(Node& node) {
     }
     const std::uint64_t nth = first ? ++first_responses : ++adaptations_started;
     log::info("{} {} ({}): {} on {} windows of session {} (the newest {} held out for the guard; {} pseudo-labelled "
-              "online), {} replayed windows of earlier sessions, candidate v{}, {:.1f} s after the session's first window",
+              "online), {} replayed windows of earlier sessions, candidate v{}, {:.1f} s into the session",
               first ? "first response" : "adaptation", nth, why, first ? "adabn" : p.str("method"), job.rows, session.id,
               first ? 0 : job.held_out.size(),
               std::count_if(job.pseudo.begin(), job.pseudo.end(), [](std::int32_t v) { return v >= 0; }),
