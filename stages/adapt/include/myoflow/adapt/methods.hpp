@@ -21,6 +21,9 @@
 //            heuristic (stages/relabel); step 3 dann-style training on labelled source +
 //            pseudo-labels of earlier sessions (replay) and the current session's pseudo-labels,
 //            early stopping on held-out pseudo-labels
+//   scadann-bn  scadann with the heuristic's lengths from the labelled calibration session
+//            (heuristic_rule.hpp) and the target's batch-norm statistics before step 2 labels it
+//            and after step 3 (bn_before_labels, bn_after): the loop's default (docs/adaptation.md)
 //
 // Hyper-parameters default to the paper's (and reference's) values; every one is a field.
 // Targets are `const Examples&`: no method can read a target label. All methods are
