@@ -34,6 +34,22 @@ Dataset blobs(std::size_t per_class, std::uint64_t seed) {
   return d;
 }
 
+// The small TSD DNN these tests train on the blobs.
+model::TsdDnnConfig small_config(std::uint64_t seed) {
+  model::TsdDnnConfig c;
+  c.n_inputs = k_in;
+  c.n_classes = k_classes;
+  c.seed = seed;
+  return c;
+}
+
+void train_small(model::TsdDnn& net, const Dataset& source, int epochs) {
+  FitConfig f = fit_config(32);
+  f.max_epochs = epochs;
+  f.lr = 0.01;
+  train_supervised(net, source, f);
+}
+
 GuardMeasures good() {
   GuardMeasures m;
   m.current_source_accuracy = 0.90;
@@ -95,15 +111,9 @@ TEST_CASE("adapt guard accepts a candidate within the bound and rejects each fai
 
 TEST_CASE("adapt guard measures two networks: the same model passes, a zeroed one is rejected") {
   const Dataset source = blobs(60, 1), val = blobs(20, 2), target = blobs(30, 3);
-  model::TsdDnnConfig c;
-  c.n_inputs = k_in;
-  c.n_classes = k_classes;
-  c.seed = 3;
+  const model::TsdDnnConfig c = small_config(3);
   model::TsdDnn net(c);
-  FitConfig f = fit_config(32);
-  f.max_epochs = 30;
-  f.lr = 0.01;
-  train_supervised(net, source, f);
+  train_small(net, source, 30);
   model::ModelMeta meta;
   meta.class_names = {"0", "1", "2"};
   meta.feature_set = "test";
@@ -187,15 +197,9 @@ TEST_CASE("adapt guard bounds the drop against the starting model too, so swaps 
 
 TEST_CASE("adapt guard source_accuracy is the accuracy measure_guard reports for a network") {
   const Dataset source = blobs(60, 4), val = blobs(20, 5);
-  model::TsdDnnConfig c;
-  c.n_inputs = k_in;
-  c.n_classes = k_classes;
-  c.seed = 5;
+  const model::TsdDnnConfig c = small_config(5);
   model::TsdDnn net(c);
-  FitConfig f = fit_config(32);
-  f.max_epochs = 20;
-  f.lr = 0.01;
-  train_supervised(net, source, f);
+  train_small(net, source, 20);
   model::ModelMeta meta;
   meta.class_names = {"0", "1", "2"};
   meta.feature_set = "test";
@@ -211,15 +215,9 @@ TEST_CASE("adapt guard source_accuracy is the accuracy measure_guard reports for
 
 TEST_CASE("adapt guard target evidence: a model that holds its predictions and the class prior passes, one that flickers or collapses does not") {
   const Dataset source = blobs(60, 1);
-  model::TsdDnnConfig c;
-  c.n_inputs = k_in;
-  c.n_classes = k_classes;
-  c.seed = 3;
+  const model::TsdDnnConfig c = small_config(3);
   model::TsdDnn net(c);
-  FitConfig f = fit_config(32);
-  f.max_epochs = 30;
-  f.lr = 0.01;
-  train_supervised(net, source, f);
+  train_small(net, source, 30);
   // A session in time order: each class held for 40 windows, twice.
   Dataset session;
   session.example_size = k_in;
