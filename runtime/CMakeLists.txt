@@ -6,7 +6,6 @@ file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-udp.xml MYOFLOW_DDS_UDP_XML)
 configure_file(src/dds_config_xml.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/dds_config_xml.hpp @ONLY)
 
 add_library(myoflow_runtime
-  src/crc32.cpp
   src/dds_config.cpp
   src/dds_port.cpp
   src/iox_port.cpp
@@ -24,6 +23,6 @@ add_library(myoflow_runtime
 add_library(myoflow::runtime ALIAS myoflow_runtime)
 target_include_directories(myoflow_runtime PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(myoflow_runtime
-  PUBLIC myoflow::schemas fmt::fmt
+  PUBLIC myoflow::schemas fmt::fmt ZLIB::ZLIB
   PRIVATE iceoryx_binding_c::iceoryx_binding_c CycloneDDS::ddsc Threads::Threads)
 myoflow_warnings(myoflow_runtime)

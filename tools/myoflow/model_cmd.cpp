@@ -1,7 +1,6 @@
 // `myoflow model info|import|fit-lda` and `myoflow predict`: model files from the command line.
 
 #include <unistd.h>
-#include <zlib.h>
 
 #include <cstring>
 #include <filesystem>
@@ -9,6 +8,7 @@
 
 #include "commands.hpp"
 #include "myoflow/model/classifier.hpp"
+#include "myoflow/model/update.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/lda.hpp"
 #include "myoflow/model/state_dict.hpp"
@@ -163,13 +163,8 @@ int run_model_publish(const ModelPublishOptions& o) {
   auto u = pub.loan();
   if (!u) throw Error(Exit::unavailable, "no shared-memory chunk for a ModelUpdate");
   runtime::start_trace(u->hdr, 0, runtime::now_ns(), -1, 0, runtime::now_ns());
-  u->version = file.meta.model_version;
-  u->architecture = 0;
-  u->byte_length = static_cast<std::uint32_t>(bytes.size());
-  std::memcpy(u->payload, bytes.data(), bytes.size());
-  u->crc32 = static_cast<std::uint32_t>(crc32(0, u->payload, u->byte_length));
+  model::fill_update(*u, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, file.meta.model_version);
   if (o.corrupt) u->payload[u->byte_length / 2] ^= 0x5a;  // for tests: the receiver must reject it
-  u->reserved = 0;
   std::move(u).publish();
   t.wait(200'000'000);  // let the transport deliver before the process (and its chunk) goes
   fmt::print("published {} v{} ({} bytes) on '{}'{}\n", file.meta.architecture, file.meta.model_version, bytes.size(),

@@ -15,6 +15,7 @@
 #include <zlib.h>
 
 #include "list_source.hpp"
+#include "myoflow/runtime/crc32.hpp"
 #include "myoflow/runtime/error.hpp"
 
 #ifndef MYOFLOW_BUNDLED_DEFAULT
@@ -105,15 +106,7 @@ struct Stored {
 
 }  // namespace
 
-std::uint32_t crc32_of(std::string_view bytes) noexcept {
-  uLong crc = ::crc32(0L, Z_NULL, 0);
-  while (!bytes.empty()) {
-    const std::size_t n = std::min<std::size_t>(bytes.size(), 1u << 30);
-    crc = ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(n));
-    bytes.remove_prefix(n);
-  }
-  return static_cast<std::uint32_t>(crc);
-}
+std::uint32_t crc32_of(std::string_view bytes) noexcept { return runtime::crc32_ieee(0, bytes.data(), bytes.size()); }
 
 std::string canonical_3dc_text(const Recording& r) {
   std::string out;

@@ -4,7 +4,6 @@
 
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <bit>
@@ -22,6 +21,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "myoflow/runtime/crc32.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::model {
@@ -43,9 +43,7 @@ bool is_known_key(std::string_view key) {
          key.starts_with("class.") || key.starts_with("feature.");
 }
 
-std::uint32_t crc32_of(const std::uint8_t* data, std::size_t n) {
-  return static_cast<std::uint32_t>(::crc32_z(::crc32_z(0L, Z_NULL, 0), data, n));
-}
+std::uint32_t crc32_of(const std::uint8_t* data, std::size_t n) { return runtime::crc32_ieee(0, data, n); }
 
 template <class... Args>
 [[noreturn]] void fail(std::string_view origin, fmt::format_string<Args...> f, Args&&... args) {

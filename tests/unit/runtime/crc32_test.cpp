@@ -1,5 +1,5 @@
-// The one CRC-32 of the file formats: the standard check value, continuation across calls, and
-// the slicing-by-8 path equal to the bit-by-bit definition at every length and alignment.
+// The one CRC-32 (zlib's, behind runtime/crc32.hpp): the standard check value, continuation across calls,
+// and the bit-by-bit definition at every length and alignment.
 
 #include "myoflow/runtime/crc32.hpp"
 
@@ -30,6 +30,7 @@ TEST_CASE("crc32 of 123456789 is 0xCBF43926 and continues across calls") {
   CHECK(crc32_ieee(0, s, 9) == 0xCBF43926u);
   CHECK(crc32_ieee(crc32_ieee(0, s, 4), s + 4, 5) == 0xCBF43926u);
   CHECK(crc32_ieee(0, s, 0) == 0u);
+  CHECK(crc32_ieee(0xCBF43926u, nullptr, 0) == 0xCBF43926u);  // nothing added: the running CRC stays
 }
 
 TEST_CASE("crc32 equals the bit-by-bit definition at lengths 0 to 300 and every alignment") {

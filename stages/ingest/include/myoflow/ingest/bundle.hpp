@@ -88,7 +88,7 @@ std::vector<Recording> read_bundle(const std::string& path);
 /// Error(Exit::data) if a sample is not an integer.
 std::string canonical_3dc_text(const Recording& recording);
 
-/// zlib's CRC-32 of bytes.
+/// The CRC-32 of bytes (runtime/crc32.hpp).
 std::uint32_t crc32_of(std::string_view bytes) noexcept;
 
 /// Where `bundled:` looks without a path: $MYOFLOW_BUNDLED if set and not empty, else
