@@ -22,6 +22,7 @@
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/quantile.hpp"
 
 using namespace myoflow;
 
@@ -41,7 +42,7 @@ template <class F> Latency time_calls(F&& f, std::size_t n, std::size_t warmup) 
     if (i >= warmup) t.push_back(t1 - t0);
   }
   std::sort(t.begin(), t.end());
-  return {static_cast<double>(t[t.size() / 2]) / 1e3, static_cast<double>(t[(t.size() - 1) * 99 / 100]) / 1e3,
+  return {static_cast<double>(runtime::nearest_rank(t, 0.5)) / 1e3, static_cast<double>(runtime::nearest_rank(t, 0.99)) / 1e3,
           static_cast<double>(t.back()) / 1e3};
 }
 

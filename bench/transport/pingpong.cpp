@@ -14,6 +14,7 @@
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
+#include "myoflow/runtime/quantile.hpp"
 #include "myoflow/runtime/trace.hpp"
 
 using namespace myoflow;
@@ -33,12 +34,7 @@ std::vector<ParamSpec> specs() {
   };
 }
 
-std::int64_t quantile(std::vector<std::int64_t>& v, double q) {
-  if (v.empty()) return 0;
-  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
+std::int64_t quantile(std::vector<std::int64_t>& v, double q) { return runtime::nearest_rank_unsorted(v, q); }
 
 PortConfig port(const Params& p, const char* topic) {
   PortConfig c;

@@ -1,5 +1,7 @@
 #include "myoflow/runtime/latency_histogram.hpp"
 
+#include "myoflow/runtime/quantile.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -46,8 +48,7 @@ void LatencyHistogram::reset() noexcept { *this = LatencyHistogram{}; }
 
 std::int64_t LatencyHistogram::quantile(double q) const noexcept {
   if (count_ == 0) return 0;
-  q = std::clamp(q, 0.0, 1.0);
-  const auto rank = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_))));
+  const std::uint64_t rank = nearest_rank_index(count_, q);  // the rank rule of every quantile (quantile.hpp)
   std::uint64_t seen = 0;
   for (int b = 0; b < bucket_count; ++b) {
     seen += buckets_[static_cast<std::size_t>(b)];

@@ -6,16 +6,12 @@
 
 #include <fmt/format.h>
 
+#include "myoflow/runtime/quantile.hpp"
+
 namespace myoflow::sink {
 
 std::int64_t nearest_rank(const std::vector<std::int64_t>& sorted, double q) noexcept {
-  if (sorted.empty()) return 0;
-  if (q <= 0) return sorted.front();
-  const double n = static_cast<double>(sorted.size());
-  // ceil(q n) in exact arithmetic; q n is computed with a rounding error far below 1e-9.
-  auto rank = static_cast<std::size_t>(std::ceil(q * n - 1e-9));
-  rank = std::clamp<std::size_t>(rank, 1, sorted.size());
-  return sorted[rank - 1];
+  return runtime::nearest_rank(sorted, q);
 }
 
 Quantiles quantiles(const std::vector<std::int64_t>& sorted) noexcept {

@@ -1,4 +1,5 @@
 #include "myoflow/relabel/stability_stream.hpp"
+#include "myoflow/runtime/quantile.hpp"
 
 #include <doctest/doctest.h>
 
@@ -26,11 +27,7 @@ struct Delays {
   std::size_t relabels = 0, drops = 0, at_finish = 0;  // at_finish: windows decided by finish()
 };
 
-double quantile(std::vector<std::size_t> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return static_cast<double>(v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]);
-}
+double quantile(std::vector<std::size_t> v, double q) { return static_cast<double>(runtime::nearest_rank_unsorted(v, q)); }
 
 // Streams each sequence of a set row by row and compares the applied decisions with the offline
 // labels and the fixture; checks that every decision is causal (decided by a row already seen).

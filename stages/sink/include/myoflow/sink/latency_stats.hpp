@@ -23,7 +23,7 @@
 
 namespace myoflow::sink {
 
-/// The nearest-rank q-quantile (0 < q <= 1) of sorted values; 0 for none; q <= 0 gives the min.
+/// The nearest-rank q-quantile of sorted values (runtime/quantile.hpp).
 std::int64_t nearest_rank(const std::vector<std::int64_t>& sorted, double q) noexcept;
 
 struct Quantiles {
