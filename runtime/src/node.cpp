@@ -137,6 +137,11 @@ bool Node::await(const std::function<bool()>& condition, double timeout_s) {
   return condition();
 }
 
+void Node::end_marker_lost() {
+  log::error("no shared-memory chunk for the end-of-stream marker after 1 s: it is not sent, and downstream ends by its "
+             "own timeout");
+}
+
 void Node::stop() noexcept {
   stop_ = true;
   transport_.wake();

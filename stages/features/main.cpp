@@ -78,30 +78,27 @@ void run(Node& node) {
   bool logged[5] = {};  // the first refused block of each kind is logged, all are counted
   // The end-of-stream marker: an empty frame, sent whether or not the last block was usable.
   auto end_of_stream = [&](const msg::SampleBlock& b, std::int64_t t_taken_ns) {
-    if (auto f = out.loan()) {
-      continue_trace(f->hdr, b.hdr, node.stage_id(), t_taken_ns);
-      f->hdr.flags |= msg::flag_end_of_stream;
-      f->window_index = window_index;
-      f->recording_window = 0;
-      f->first_sample = 0;
-      f->sample_rate_hz = rate;
-      f->window_samples = pipeline ? pipeline->window_samples() : 0;
-      f->feature_set = 0;
-      f->n_dims = 1;
-      f->dims[0] = 0;
-      f->dims[1] = f->dims[2] = 1;
-      f->n_values = 0;
-      f->undefined_values = 0;
-      std::move(f).publish();
-    }
+    node.end_stream(out, [&](msg::FeatureFrame& f) {
+      continue_trace(f.hdr, b.hdr, node.stage_id(), t_taken_ns);
+      f.window_index = window_index;
+      f.recording_window = 0;
+      f.first_sample = 0;
+      f.sample_rate_hz = rate;
+      f.window_samples = pipeline ? pipeline->window_samples() : 0;
+      f.feature_set = 0;
+      f.n_dims = 1;
+      f.dims[0] = 0;
+      f.dims[1] = f.dims[2] = 1;
+      f.n_values = 0;
+      f.undefined_values = 0;
+    });
     log::info("end of stream: {} windows, {} undefined values, {} restarts after gaps, {} format changes, {} blocks "
               "and {} frames refused", window_index, undefined, restarts, format_changes, refused_blocks, refused_frames);
-    node.stop();
   };
   while (node.running()) {
     node.wait();
     while (auto b = in.take()) {
-      const bool last = (b->hdr.flags & msg::flag_end_of_stream) != 0;
+      const bool last = msg::is_end_of_stream(b->hdr);
       if (const auto c = filter::check_block(*b); !c.ok()) {
         // Never windowed: a window must not hold a NaN, nor join the samples on both sides of it.
         in.refuse();
@@ -156,7 +153,7 @@ void run(Node& node) {
             }
             continue_trace(f->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
             f->hdr.label = o.window.label;
-            f->hdr.flags &= ~msg::flag_end_of_stream;
+            msg::clear_end_of_stream(f->hdr);
             f->window_index = window_index;
             f->recording_window = o.window.recording_window;
             f->first_sample = o.window.first_sample;

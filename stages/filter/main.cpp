@@ -61,41 +61,40 @@ void run(Node& node) {
 
   filter::BlockFilter bf([&p](double rate_hz) { return design(p, rate_hz); });
   bool logged[5] = {};  // the first refusal of each kind is logged, all are counted
-  // The last block may be refused: its end of stream still goes downstream, in an empty block.
-  auto forward_end = [&](const msg::SampleBlock& b, std::int64_t t_taken_ns) {
-    if (auto o = out.loan()) {
-      o->n_channels = std::max<std::uint32_t>(1, bf.channels());
-      o->n_samples = 0;
-      o->sample_rate_hz = bf.sample_rate_hz() > 0 ? bf.sample_rate_hz() : 1.0;
-      o->first_sample_index = 0;
-      continue_trace(o->hdr, b.hdr, node.stage_id(), t_taken_ns);
-      std::move(o).publish();
-    }
+  // The end of stream goes downstream whatever became of the last block: with it, or in an empty
+  // block of its own if it was refused or found no chunk (Node::end_stream).
+  auto end_in_empty_block = [&](const msg::SampleBlock& b, std::int64_t t_taken_ns) {
+    node.end_stream(out, [&](msg::SampleBlock& o) {
+      o.n_channels = std::max<std::uint32_t>(1, bf.channels());
+      o.n_samples = 0;
+      o.sample_rate_hz = bf.sample_rate_hz() > 0 ? bf.sample_rate_hz() : 1.0;
+      o.first_sample_index = 0;
+      continue_trace(o.hdr, b.hdr, node.stage_id(), t_taken_ns);
+    });
   };
   while (node.running()) {
     node.wait();
     while (auto b = in.take()) {
-      const bool last = (b->hdr.flags & msg::flag_end_of_stream) != 0;
+      const bool last = msg::is_end_of_stream(b->hdr);
       auto o = out.loan();
       if (!o) {
-        if (last) node.stop();
-        continue;  // counted on the output port
-      }
-      const auto r = bf.process(*b, in.counters().seq.gaps(), *o);
-      if (r.outcome == filter::BlockFilter::Outcome::refused) {
+        if (!last) continue;  // counted on the output port
+        end_in_empty_block(*b, b.t_taken_ns());
+      } else if (const auto r = bf.process(*b, in.counters().seq.gaps(), *o);
+                 r.outcome == filter::BlockFilter::Outcome::refused) {
         in.refuse();
         auto& seen = logged[static_cast<int>(r.fault)];
         if (!seen) log::error("{}; refused (counted as refused input; later {} refusals are counted, not logged)",
                               r.reason, filter::nick(r.fault));
         seen = true;
         o = {};  // nothing of a refused block goes out
-        if (last) forward_end(*b, b.t_taken_ns());
+        if (last) end_in_empty_block(*b, b.t_taken_ns());
       } else {
         if (r.redesigned)
           log::warn("stream changed to {} channels at {} Hz: filter redesigned ({} format changes)", bf.channels(),
                     bf.sample_rate_hz(), bf.redesigns());
         continue_trace(o->hdr, b->hdr, node.stage_id(), b.t_taken_ns());
-        std::move(o).publish();
+        std::move(o).publish();  // the last block carries the end-of-stream flag on (continue_trace)
       }
       if (last) {
         log::info("end of stream after {} blocks ({} filter resets, {} format changes, {} blocks refused)",

@@ -107,19 +107,25 @@ void run(Node& node) {
       } else {
         node.wait(0);  // keeps StageStats flowing at full speed
       }
-      auto b = out.loan();
-      if (!b) return;  // pool exhausted: counted as dropped on the port
-      start_trace(b->hdr, stream, source_time, label, node.stage_id(), now_ns());
-      b->hdr.session_id = keep_sessions ? rec->session_id : 0;
-      b->hdr.recording_id = rec->recording_id;
-      b->n_channels = rec->n_channels;
-      b->n_samples = n;
-      b->sample_rate_hz = rate;
-      b->first_sample_index = rec->first_sample + first;
-      ingest::copy_block(*rec, first, n, &b->data[0][0], msg::max_block_samples);
       cut = duration_s > 0 && end_s >= duration_s;
-      if ((!next && first + n == total) || cut) b->hdr.flags |= msg::flag_end_of_stream;
-      std::move(b).publish();
+      const auto fill = [&](msg::SampleBlock& b) {
+        start_trace(b.hdr, stream, source_time, label, node.stage_id(), now_ns());
+        b.hdr.session_id = keep_sessions ? rec->session_id : 0;
+        b.hdr.recording_id = rec->recording_id;
+        b.n_channels = rec->n_channels;
+        b.n_samples = n;
+        b.sample_rate_hz = rate;
+        b.first_sample_index = rec->first_sample + first;
+        ingest::copy_block(*rec, first, n, &b.data[0][0], msg::max_block_samples);
+      };
+      if ((!next && first + n == total) || cut) {
+        node.end_stream(out, fill);  // the last block carries the end of stream, even through a full pool
+      } else if (auto b = out.loan()) {
+        fill(*b);
+        std::move(b).publish();
+      } else {
+        return;  // pool exhausted: counted as dropped on the port
+      }
       released_s = end_s;
     });
     signal_s += static_cast<double>(total) / rate;

@@ -185,7 +185,7 @@ void run(Node& node) {
             if ((in.dropped & (in.dropped - 1)) == 0)  // the 1st, 2nd, 4th, ...: loud but bounded
               log::error("'{}': message seq {} not recorded ({} so far): {}", in.topic, m->hdr.seq, in.dropped, e.what());
           }
-          if ((m->hdr.flags & msg::flag_end_of_stream) != 0) in.ended = true;
+          if (msg::is_end_of_stream(m->hdr)) in.ended = true;
         }
         return n;
       };

@@ -26,6 +26,7 @@
 #include "myoflow/runtime/latency_histogram.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
+#include "myoflow/runtime/quantile.hpp"
 #include "myoflow/runtime/npy.hpp"
 #include "myoflow/runtime/trace.hpp"
 
@@ -56,11 +57,7 @@ std::vector<ParamSpec> specs() {
 
 using Stream = std::variant<relabel::StabilityStream, relabel::MvStream>;
 
-double quantile(std::vector<std::size_t> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return static_cast<double>(v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]);
-}
+double quantile(std::vector<std::size_t> v, double q) { return static_cast<double>(runtime::nearest_rank_unsorted(v, q)); }
 
 // What the stage keeps to answer `dump=`: every row and the applied labels, all sequences.
 struct Dump {
@@ -132,7 +129,7 @@ void run(Node& node) {
       auto span = out.loan();
       if (!span) continue;  // counted on the port
       continue_trace(span->hdr, cause, node.stage_id(), t_in);
-      span->hdr.flags &= ~msg::flag_end_of_stream;
+      msg::clear_end_of_stream(span->hdr);
       span->hdr.label = -1;  // a span has no single ground truth
       span->first_window = windows[d.first];
       span->last_window = windows[d.last];
@@ -175,7 +172,7 @@ void run(Node& node) {
   while (node.running() && !end) {
     node.wait();
     while (auto pr = in.take()) {
-      const bool last = (pr->hdr.flags & msg::flag_end_of_stream) != 0;
+      const bool last = msg::is_end_of_stream(pr->hdr);
       if (pr->n_classes > 0) {
         if (pr->n_classes > msg::max_classes) {
           ++refused;
@@ -216,15 +213,14 @@ void run(Node& node) {
       }
       if (last) {
         close_sequence(pr->hdr, pr.t_taken_ns());
-        if (auto span = out.loan()) {  // forward the end of stream
-          continue_trace(span->hdr, pr->hdr, node.stage_id(), pr.t_taken_ns());
-          span->hdr.label = -1;
-          span->first_window = span->last_window = pr->window_index;
-          span->gesture = -1;
-          span->kind = myoflow_msg_SPAN_DROPPED;
-          span->model_version = pr->model_version;
-          std::move(span).publish();
-        }
+        node.end_stream(out, [&](msg::LabelSpan& span) {  // forward the end of stream: an empty span
+          continue_trace(span.hdr, pr->hdr, node.stage_id(), pr.t_taken_ns());
+          span.hdr.label = -1;
+          span.first_window = span.last_window = pr->window_index;
+          span.gesture = -1;
+          span.kind = myoflow_msg_SPAN_DROPPED;
+          span.model_version = pr->model_version;
+        });
         end = true;
         break;
       }

@@ -43,7 +43,7 @@ void run(Node& node) {
       loan->first_sample_index = block->first_sample_index;
       for (std::uint32_t c = 0; c < nc; ++c) std::memcpy(loan->data[c], block->data[c], ns * sizeof(float));
       continue_trace(loan->hdr, block->hdr, node.stage_id(), block.t_taken_ns());
-      const bool last = (block->hdr.flags & msg::flag_end_of_stream) != 0;
+      const bool last = msg::is_end_of_stream(block->hdr);
       std::move(loan).publish();
       if (last) {
         log::info("end of stream after {} blocks", in.counters().messages);

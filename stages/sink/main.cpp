@@ -52,7 +52,7 @@ template <class T> bool has_payload(const T& m) {
   if constexpr (std::is_same_v<T, msg::SampleBlock>) return m.n_samples > 0;
   if constexpr (std::is_same_v<T, msg::FeatureFrame>) return m.n_values > 0;
   if constexpr (std::is_same_v<T, msg::Prediction>) return m.n_classes > 0;
-  if constexpr (std::is_same_v<T, msg::LabelSpan>) return (m.hdr.flags & msg::flag_end_of_stream) == 0;
+  if constexpr (std::is_same_v<T, msg::LabelSpan>) return !msg::is_end_of_stream(m.hdr);
   return true;
 }
 
@@ -206,7 +206,7 @@ template <msg::Topic T> void run_typed(Node& node) {
       if constexpr (std::is_same_v<T, msg::FeatureFrame> || std::is_same_v<T, msg::Prediction>)
         if (dump) dump->add(*block);
       ++window_messages;
-      if ((block->hdr.flags & msg::flag_end_of_stream) != 0 || (count > 0 && report.messages() >= count)) {
+      if (msg::is_end_of_stream(block->hdr) || (count > 0 && report.messages() >= count)) {
         end = true;
         break;
       }

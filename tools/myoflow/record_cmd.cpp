@@ -64,7 +64,7 @@ void observe(StreamSummary& s, const record::Segment& seg, const record::Message
   s.sessions.insert(h.session_id);
   s.recordings.insert(h.recording_id);
   s.stream_ids.insert(h.stream_id);
-  s.end_of_stream = (h.flags & msg::flag_end_of_stream) != 0;
+  s.end_of_stream = msg::is_end_of_stream(h);
   msg::SampleBlock b;
   if (s.type == "SampleBlock" && record::decode(seg, m, b)) {
     s.channels.insert(b.n_channels);

@@ -39,6 +39,12 @@ inline constexpr std::uint32_t max_block_samples = myoflow_msg_MAX_BLOCK_SAMPLES
 inline constexpr std::uint32_t max_feature_values = myoflow_msg_MAX_FEATURE_VALUES;
 inline constexpr std::uint32_t max_classes = myoflow_msg_MAX_CLASSES;
 
+/// The end of a stream: a message whose header carries flag_end_of_stream (the last one a
+/// stage sends on a port). The one way every stage marks and recognises it.
+inline bool is_end_of_stream(const Header& h) noexcept { return (h.flags & flag_end_of_stream) != 0; }
+inline void mark_end_of_stream(Header& h) noexcept { h.flags |= flag_end_of_stream; }
+inline void clear_end_of_stream(Header& h) noexcept { h.flags &= ~flag_end_of_stream; }
+
 /// Name (as it appears in graph files and iceoryx service strings) and DDS descriptor of a type.
 template <class T> struct TypeTraits;
 #define MYOFLOW_TOPIC_TYPE(T)                                                     \

@@ -63,6 +63,29 @@ class Node {
   void stop() noexcept;
   /// Waits up to timeout_ns for input; publishes StageStats when one is due.
   void wait(std::int64_t timeout_ns = 100'000'000);
+  /// Ends this stage's stream on `out`, then stops the loop: a chunk is loaned (asked for again
+  /// for up to a second, since a full pool frees as subscribers release chunks), `fill(T&)`
+  /// writes the marker's payload (its header is `fill`'s to continue), the end-of-stream flag is
+  /// set and it is published. Without a chunk the marker is lost and logged, and the stage still
+  /// ends: downstream then ends by its own timeout rather than wait for a stream that is over.
+  /// Returns whether the marker went out.
+  template <msg::Topic T, class Fill> bool end_stream(Publisher<T>& out, Fill&& fill) {
+    Loan<T> m = out.loan();
+    for (int i = 0; !m && i < 100 && running(); ++i) {
+      wait(10'000'000);
+      m = out.loan();
+    }
+    const bool sent = static_cast<bool>(m);
+    if (sent) {
+      fill(*m);
+      msg::mark_end_of_stream(m->hdr);
+      std::move(m).publish();
+    } else {
+      end_marker_lost();
+    }
+    stop();
+    return sent;
+  }
   /// The RouDi we registered with is gone: the loop was stopped and run_stage exits with 75.
   bool roudi_lost() const noexcept { return roudi_lost_; }
 
@@ -71,6 +94,7 @@ class Node {
     SignalMask();
   };
   void publish_stats(std::uint32_t state);
+  void end_marker_lost();
   bool await(const std::function<bool()>& condition, double timeout_s);
 
   Params params_;
