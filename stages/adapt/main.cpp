@@ -38,9 +38,11 @@
 #include "myoflow/adapt/online_adapter.hpp"
 #include "myoflow/adapt/online_session.hpp"
 #include "myoflow/adapt/policy.hpp"
+#include "myoflow/adapt/registry.hpp"
 #include "myoflow/adapt/session_detector.hpp"
 #include "myoflow/adapt/store.hpp"
 #include "myoflow/features/feature_set.hpp"
+#include "myoflow/model/update.hpp"
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/model/schedule.hpp"
@@ -72,9 +74,10 @@ std::vector<ParamSpec> specs() {
        "load model_file and the store's models even where another user could have written them (docs/reliability.md)"},
       {"store", "adapt-store", "directory of the session store, accepted models (models/) and rejected ones (rejected/)"},
       {"store_max_bytes", "0", "quota of the session store file; 0 = none (a full disk is reported the same way)"},
-      {"method", "scadann-bn", "adaptation, every one from model_file: scadann-bn (SCADANN with the heuristic's lengths "
-                               "from the calibration session and the session's batch-norm statistics; docs/adaptation.md), "
-                               "scadann (the lengths below), dann, mv, adabn"},
+      {"method", "scadann-bn", "adaptation, every one from model_file: a method of adapt/registry.hpp (myoflow adapt "
+                               "--help lists them); scadann-bn: SCADANN with the heuristic's lengths from the calibration "
+                               "session and the session's batch-norm statistics (docs/adaptation.md); scadann: the "
+                               "lengths below"},
       {"policy", "start:20,every:30", "within the served session: start:<s>,every:<s> or every:<s> (seconds of its data); "
                                       "end (at end of stream); command (<store>/adapt.now appears); session (at the end "
                                       "of each session, served on the next: for comparison)"},
@@ -121,30 +124,27 @@ adapt::Dataset load_source(const std::string& dir, const std::string& set, const
   return d;
 }
 
-// A ModelUpdate carrying `m`; false if no chunk could be loaned.
+// A ModelUpdate carrying `bytes` (which fit); false if no chunk could be loaned.
 bool publish(Node& node, Publisher<msg::ModelUpdate>& out, const std::vector<std::uint8_t>& bytes, std::uint64_t v) {
   auto u = out.loan();
   if (!u) return false;
   start_trace(u->hdr, 0, now_ns(), -1, node.stage_id(), now_ns());
-  u->version = v;
-  u->architecture = 0;
-  u->byte_length = static_cast<std::uint32_t>(bytes.size());
-  std::memcpy(u->payload, bytes.data(), bytes.size());
-  u->crc32 = adapt::crc32_ieee(0, u->payload, u->byte_length);
-  u->reserved = 0;
+  model::fill_update(*u, bytes, v);
   std::move(u).publish();
   return true;
 }
 
 adapt::OnlineConfig online_config(const Params& p, double hop_s) {
   adapt::OnlineConfig c;
-  c.method = p.str("method");
+  c.method = std::string(adapt::find_method(p.str("method")).name);
+  c.hop_s = hop_s;
   c.max_epochs = static_cast<int>(p.integer("max_epochs"));
   c.patience = static_cast<int>(p.integer("patience"));
   c.seed = static_cast<std::uint64_t>(p.integer("seed"));
   c.nice = static_cast<int>(p.integer("nice"));
-  c.heuristic = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"),
-                                                       hop_s, p.real("threshold"), true);
+  if (c.method == "scadann" || c.method == "scadann-reference")
+    c.heuristic = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"),
+                                                         hop_s, p.real("threshold"), true);
   // The guard's stability measure: the same lengths without look-back (it counts kept windows).
   c.evidence = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"), p.real("look_back_s"),
                                                       hop_s, p.real("threshold"), false);
@@ -218,16 +218,17 @@ void run(Node& node) {
               "({} classes x a median hold of {:.1f} s in the calibration session)",
               oc.prior_windows, classes.size(), holds.hold * hop_s);
   }
-  if (oc.method == "scadann-bn") {
-    // The heuristic's lengths from the calibration session and its model (heuristic_rule.hpp).
+  oc.window_s = calibration.meta.window_ms > 0 ? calibration.meta.window_ms / 1e3 : hop_s;
+  if (oc.method.starts_with("scadann-bn") || oc.method.starts_with("scadann-cal")) {
+    // The heuristic's lengths from the calibration session and its model (heuristic_rule.hpp),
+    // found once here rather than by every job (each starts from the same calibration model).
     adapt::CalibrationHolds h;
     auto net = model::network_from_model_file(calibration);
-    const double window_s = calibration.meta.window_ms > 0 ? calibration.meta.window_ms / 1e3 : hop_s;
-    oc.heuristic = adapt::heuristic_from_calibration(source, *net, hop_s, window_s, {}, &h);
-    log::info("scadann-bn: calibration holds of {:.1f} s (median of {} runs), predictions trailing by {:.2f} s: window {} "
-              "segments, longest kept instability {}, look-back {}", h.hold * hop_s, h.runs, h.lag * hop_s,
-              oc.heuristic.window, oc.heuristic.max_unstable,
-              oc.heuristic.look_back ? fmt::format("{} segments", oc.heuristic.look_back_segments) : std::string("off"));
+    oc.heuristic = adapt::heuristic_from_calibration(source, *net, hop_s, oc.window_s, {}, &h);
+    log::info("{}: calibration holds of {:.1f} s (median of {} runs), predictions trailing by {:.2f} s: window {} "
+              "segments, longest kept instability {}, look-back {}", oc.method, h.hold * hop_s, h.runs, h.lag * hop_s,
+              oc.heuristic->window, oc.heuristic->max_unstable,
+              oc.heuristic->look_back ? fmt::format("{} segments", oc.heuristic->look_back_segments) : std::string("off"));
   }
   adapt::OnlineAdapter adapter(oc, calibration, calibration_path, served, adapt::select(source, split.train),
                                adapt::select(source, split.validation));
@@ -445,7 +446,7 @@ void run(Node& node) {
   while (node.running()) {
     node.wait();
     while (auto f = features_in.take()) {
-      if ((f->hdr.flags & msg::flag_end_of_stream) != 0) {
+      if (msg::is_end_of_stream(f->hdr)) {
         features_end = true;
         features_end_ns = now_ns();
       }
@@ -522,7 +523,7 @@ void run(Node& node) {
       session.add_window(wi, static_cast<std::int32_t>(f->hdr.recording_id), f->values, f->n_values);
     }
     while (auto pr = predictions_in.take()) {
-      if ((pr->hdr.flags & msg::flag_end_of_stream) != 0) predictions_end = true;
+      if (msg::is_end_of_stream(pr->hdr)) predictions_end = true;
       if (pr->n_classes == 0) continue;
       if (const std::uint32_t nt = std::min(pr->hdr.n_trace, msg::max_trace); nt > 0) {
         const int busy = adapter.busy() && !adapter.done() ? 1 : 0;
@@ -537,7 +538,7 @@ void run(Node& node) {
       ++session.predictions;
     }
     while (auto s = labels_in.take()) {
-      if ((s->hdr.flags & msg::flag_end_of_stream) != 0) {
+      if (msg::is_end_of_stream(s->hdr)) {
         labels_end = true;
         continue;
       }

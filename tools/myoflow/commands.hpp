@@ -177,6 +177,7 @@ struct AdaptOptions {
   std::string scope = "session";   // session | recording
   double threshold = 0.65;         // scadann heuristic
   bool no_look_back = false;
+  bool heuristic_given = false;    // --threshold or --no-look-back on the command line
   bool reference_steps = false;    // the authors' two optimiser steps per iteration
   std::vector<std::string> replay; // scadann: earlier sessions, pseudo-labelled (extract folders)
   std::string pseudo_out;          // .npy: the pseudo-labels made (gesture ids, -1 dropped)

@@ -7,6 +7,7 @@
 #include "bench_report.hpp"
 #include "commands.hpp"
 #include "record_cmd.hpp"
+#include "myoflow/adapt/registry.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -36,7 +37,7 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--source", demo.source,
                        "source URI of the ingest stage, the unlabelled session(s) (default: bundled:?split=test, or "
                        "Kanoga days 2 and 3)");
-  demo_cmd->add_option("--method", demo.method, "adaptation method: scadann-bn, scadann, dann, mv, adabn, or off (the start model serves throughout)")
+  demo_cmd->add_option("--method", demo.method, "adaptation method (one of myoflow adapt's: " + adapt::method_list() + "), or off (the start model serves throughout)")
       ->capture_default_str();
   demo_cmd->add_option("--policy", demo.policy,
                        "when adapt adapts: start:<s>,every:<s> or every:<s> (seconds of the session's data), end, command, "
@@ -230,7 +231,7 @@ int main(int argc, char** argv) {
   adapt_cmd->add_option("--model", ad.model, "the trained model (source)")->required();
   adapt_cmd->add_option("--source", ad.source, "labelled source data: URI or extract folder (all but adabn)");
   adapt_cmd->add_option("--target", ad.target, "unlabelled target session: URI or extract folder")->required();
-  adapt_cmd->add_option("--method", ad.method, "adabn, adabn-last-batch, dann, vada, dirt-t, mv, scadann")->capture_default_str();
+  adapt_cmd->add_option("--method", ad.method, "one of " + adapt::method_list())->capture_default_str();
   adapt_cmd->add_option("--scope", ad.scope, "pseudo-labels over the whole session or per recording")->capture_default_str();
   adapt_cmd->add_option("--threshold", ad.threshold, "scadann: stability threshold")->capture_default_str();
   adapt_cmd->add_flag("--no-look-back", ad.no_look_back, "scadann: no look-back at transitions");
@@ -348,7 +349,10 @@ int main(int argc, char** argv) {
     if (fit_lda->parsed()) return tool::run_fit_lda(fl);
     if (predict->parsed()) return tool::run_predict(pr);
     if (train_cmd->parsed()) return tool::run_train(tr);
-    if (adapt_cmd->parsed()) return tool::run_adapt(ad);
+    if (adapt_cmd->parsed()) {
+      ad.heuristic_given = adapt_cmd->count("--threshold") + adapt_cmd->count("--no-look-back") > 0;
+      return tool::run_adapt(ad);
+    }
     if (eval_cmd->parsed() || evaluate_cmd->parsed()) {
       const CLI::App* c = eval_cmd->parsed() ? eval_cmd : evaluate_cmd;
       ev.lists_given = c->count("--participants") + c->count("--subjects") + c->count("--days") > 0;

@@ -13,6 +13,7 @@
 #include "data.hpp"
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/methods.hpp"
+#include "myoflow/adapt/registry.hpp"
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/lda.hpp"
@@ -173,76 +174,44 @@ int run_adapt(const AdaptOptions& o) {
                 o.model);
   auto net = model::network_from_model_file(f);
   const std::vector<std::int32_t> classes = adapt::class_ids(f.meta);
-  const std::string m = o.method;
-  const bool needs_source = m != "adabn" && m != "adabn-last-batch";
+  const std::string& m = o.method;
+  const adapt::Method& method = adapt::find_method(m);
   adapt::Dataset source;
-  if (needs_source) {
+  if (method.needs_source) {
     if (o.source.empty()) throw Error(Exit::usage, "--method {} needs --source (the labelled data)", m);
     source = labelled_only(load_data(spec_from_model(f.meta, o.source), classes).data, o.source.c_str());
   }
   // The target's labels are never looked at: only its windows go on (adapt::Examples).
   const adapt::Examples target = load_data(spec_from_model(f.meta, o.target), classes).data;
   ProgressPrinter pp(o.common.log);
-  const adapt::Scope scope = o.scope == "recording" ? adapt::Scope::recording : adapt::Scope::session;
   if (o.scope != "session" && o.scope != "recording")
     throw Error(Exit::usage, "--scope {} is not one of session, recording", o.scope);
-  std::string summary;
-  std::vector<std::int32_t> pseudo;
-  const auto resume = adapt::load_optimizer(o.model);  // null: none kept beside the model
-  model::AdamState last;                              // what to keep beside the output
-  if (m == "adabn" || m == "adabn-last-batch") {
-    adapt::AdaBnConfig c;
-    c.mode = m == "adabn" ? adapt::AdaBnMode::full_target : adapt::AdaBnMode::last_batch;
-    c.seed = o.common.seed;
-    if (o.common.batch > 0) c.batch = o.common.batch;
-    adapt::adabn(*net, target, c);
-    summary = fmt::format("batch-norm statistics from {} target windows", target.size());
-  } else if (m == "dann") {
-    adapt::DannConfig c;
-    c.fit = fit_from(o.common, c.fit, pp, resume);
-    c.reference_steps = o.reference_steps;
-    const auto r = adapt::dann(*net, source, target, c);
-    last = r.optimizer;
-    summary = fmt::format("{} epochs, best {}", r.epochs, r.best_epoch + 1);
-  } else if (m == "vada" || m == "dirt-t") {
-    adapt::VadaConfig c;
-    c.fit = fit_from(o.common, c.fit, pp, resume);
-    const auto r = adapt::vada(*net, source, target, c);
-    last = r.optimizer;
-    summary = fmt::format("vada {} epochs, best {}", r.epochs, r.best_epoch + 1);
-    if (m == "dirt-t") {
-      adapt::DirtTConfig d;
-      // DIRT-T starts from the VADA checkpoint, its optimiser included (notes section 7.3).
-      d.fit = fit_from(o.common, d.fit, pp, r.best_epoch >= 0 ? std::make_shared<model::AdamState>(r.optimizer) : resume);
-      const auto rd = adapt::dirt_t(*net, target, d);
-      if (rd.best_epoch >= 0) last = rd.optimizer;
-      summary += fmt::format("; dirt-t {} epochs, best {}", rd.epochs, rd.best_epoch + 1);
-    }
-  } else if (m == "mv") {
-    adapt::MvConfig c;
-    c.fit = fit_from(o.common, c.fit, pp, resume);
-    c.scope = scope;
-    const auto r = adapt::mv(*net, source, target, c, &pseudo);
-    last = r.optimizer;
-    summary = fmt::format("{} epochs, best {}", r.epochs, r.best_epoch + 1);
-  } else if (m == "scadann") {
-    adapt::ScadannConfig c;
-    c.dann.fit = fit_from(o.common, c.dann.fit, pp, resume);
-    c.fit = fit_from(o.common, c.fit, pp);  // step 3 resumes from the DANN optimiser
-    c.scope = scope;
-    c.heuristic.threshold = o.threshold;
-    c.heuristic.look_back = !o.no_look_back;
-    c.reference_steps = c.dann.reference_steps = o.reference_steps;
-    std::vector<adapt::Dataset> replay;
-    for (const auto& dir : o.replay) replay.push_back(labelled_only(load_data(spec_from_model(f.meta, dir), classes).data, dir.c_str()));
-    const auto r = adapt::scadann(*net, source, target, replay, c);
-    pseudo = r.pseudo_labels;
-    last = r.step3.best_epoch >= 0 ? r.step3.optimizer : r.dann.optimizer;
-    summary = fmt::format("dann {} epochs; kept {} of {} windows as pseudo-labels; step 3 {} epochs, best {}",
-                          r.dann.epochs, r.pseudo_labelled.size(), target.size(), r.step3.epochs, r.step3.best_epoch + 1);
-  } else {
-    throw Error(Exit::usage, "--method {} is not one of adabn, adabn-last-batch, dann, vada, dirt-t, mv, scadann", m);
+  std::vector<adapt::Dataset> replay;
+  for (const auto& dir : o.replay) replay.push_back(labelled_only(load_data(spec_from_model(f.meta, dir), classes).data, dir.c_str()));
+
+  adapt::MethodInputs in;
+  in.source = method.needs_source ? &source : nullptr;
+  in.target = &target;
+  in.replay = &replay;
+  in.resume = adapt::load_optimizer(o.model);  // null: none kept beside the model
+  in.fit = {o.common.lr, o.common.batch, o.common.max_epochs, o.common.patience, o.common.seed,
+            o.common.quiet ? adapt::ProgressFn{} : pp.fn()};
+  in.scope = o.scope == "recording" ? adapt::Scope::recording : adapt::Scope::session;
+  if (f.meta.hop_ms > 0) in.hop_s = f.meta.hop_ms / 1e3;
+  if (f.meta.window_ms > 0) in.window_s = f.meta.window_ms / 1e3;
+  in.reference_steps = o.reference_steps;
+  if (m == "scadann" || m == "scadann-reference") {
+    relabel::StabilityConfig h = adapt::with_look_back();
+    h.threshold = o.threshold;
+    h.look_back = !o.no_look_back;
+    in.heuristic = h;
+  } else if (o.heuristic_given) {
+    throw Error(Exit::usage, "--threshold and --no-look-back set scadann's own heuristic; {} chooses its own lengths", m);
   }
+  const adapt::MethodResult r = method.run(*net, in);
+  const std::vector<std::int32_t>& pseudo = r.pseudo_labels;
+  const std::string& summary = r.summary;
+  const model::AdamState& last = r.optimizer;
   if (!o.pseudo_out.empty() && !pseudo.empty()) {
     // Gesture ids (not class indices), -1 where dropped: what labels.npy holds.
     std::vector<std::int32_t> ids(pseudo.size());

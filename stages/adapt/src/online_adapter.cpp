@@ -30,20 +30,12 @@ Examples concat_examples(const Examples& a, const Examples& b) {
 
 }  // namespace
 
-const std::vector<std::string>& online_methods() {
-  static const std::vector<std::string> names = {"scadann-bn", "scadann", "dann", "mv", "adabn"};
-  return names;
-}
-
 OnlineAdapter::OnlineAdapter(OnlineConfig cfg, model::ModelFile calibration, std::string calibration_path,
                              model::ModelFile served, Dataset source_train, Dataset source_val)
-    : cfg_(std::move(cfg)), calibration_(std::move(calibration)), calibration_path_(std::move(calibration_path)),
+    : cfg_(std::move(cfg)), method_(find_method(cfg_.method)), calibration_(std::move(calibration)), calibration_path_(std::move(calibration_path)),
       served_(std::move(served)), source_train_(std::move(source_train)), source_val_(std::move(source_val)) {
   check(cfg_.guard);
-  const auto& m = online_methods();
-  if (std::find(m.begin(), m.end(), cfg_.method) == m.end())
-    throw Error(Exit::usage, "method={} is not one of {}", cfg_.method, fmt::join(m, ", "));
-  relabel::check_config(cfg_.heuristic);
+  if (cfg_.heuristic) relabel::check_config(*cfg_.heuristic);
   relabel::check_config(cfg_.evidence);
   prior_ = class_prior(source_train_, calibration_.meta.n_classes());
   serving_calibration_ = served_.tensors.size() == calibration_.tensors.size() &&
@@ -103,55 +95,36 @@ void OnlineAdapter::work(OnlineJob job) {
   try {
     auto net = model::network_from_model_file(calibration_);
     const std::uint64_t v = job.version;
-    auto fit = [&](FitConfig f, std::shared_ptr<const model::AdamState> resume) {
-      if (cfg_.max_epochs > 0) f.max_epochs = cfg_.max_epochs;
-      if (cfg_.patience > 0) f.patience = cfg_.patience;
-      f.seed = cfg_.seed;
-      f.resume = std::move(resume);
-      f.progress = [this, v](const Progress& pr) {
-        if (abort_) throw Aborted{};
-        log::info("adapting v{}: {} epoch {}/{} train {:.4f} val {:.4f} lr {:.2e} {:.1f} s", v, pr.phase, pr.epoch + 1,
-                  pr.max_epochs, pr.train_loss, pr.val_loss, pr.lr, pr.elapsed_s);
-      };
-      return f;
-    };
     const bool first = job.kind == OnlineJob::Kind::first_response;
     AdaBnConfig bn;
     bn.target_weight = static_cast<double>(job.train.size()) / (static_cast<double>(job.train.size()) + cfg_.prior_windows);
-    if (first || cfg_.method == "adabn") {
+    if (first) {
       adabn(*net, job.train, bn);
       r.summary = fmt::format("the calibration model with batch-norm statistics {:.0f} % of the way to those of {} session "
                               "windows", 100 * bn.target_weight, job.train.size());
     } else {
-      const auto resume = load_optimizer(calibration_path_);
-      if (cfg_.method == "scadann" || cfg_.method == "scadann-bn") {
-        ScadannConfig c;
-        c.dann.fit = fit(c.dann.fit, resume);
-        c.fit = fit(c.fit, nullptr);
-        c.heuristic = cfg_.heuristic;
-        // scadann-bn: the session's statistics before step 2 labels it (methods.hpp); its
-        // statistics after step 3 are target_bn's below.
-        c.bn_before_labels = cfg_.method == "scadann-bn";
-        const auto res = scadann(*net, source_train_, job.train, replay_, c);
-        r.optimizer = res.step3.best_epoch >= 0 ? res.step3.optimizer : res.dann.optimizer;
-        r.summary = fmt::format("{} from the calibration model: dann {} epochs; {} of {} windows pseudo-labelled; "
-                                "step 3 {} epochs with {} replayed windows",
-                                cfg_.method, res.dann.epochs, res.pseudo_labelled.size(), job.train.size(), res.step3.epochs,
-                                replay_windows());
-      } else if (cfg_.method == "dann") {
-        DannConfig c;
-        c.fit = fit(c.fit, resume);
-        const auto res = dann(*net, source_train_, job.train, c);
-        r.optimizer = res.optimizer;
-        r.summary = fmt::format("dann from the calibration model: {} epochs", res.epochs);
-      } else {
-        MvConfig c;
-        c.fit = fit(c.fit, resume);
-        const auto res = mv(*net, source_train_, job.train, c);
-        r.optimizer = res.optimizer;
-        r.summary = fmt::format("mv from the calibration model: {} epochs", res.epochs);
-      }
-      if (cfg_.target_bn) {
+      MethodInputs in;
+      in.source = &source_train_;
+      in.target = &job.train;
+      in.replay = &replay_;
+      in.resume = load_optimizer(calibration_path_);
+      in.fit.max_epochs = cfg_.max_epochs;
+      in.fit.patience = cfg_.patience;
+      in.fit.seed = cfg_.seed;
+      in.fit.progress = [this, v](const Progress& pr) {
+        if (abort_) throw Aborted{};
+        log::info("adapting v{}: {} epoch {}/{} train {:.4f} val {:.4f} lr {:.2e} {:.1f} s", v, pr.phase, pr.epoch + 1,
+                  pr.max_epochs, pr.train_loss, pr.val_loss, pr.lr, pr.elapsed_s);
+      };
+      in.heuristic = cfg_.heuristic;
+      in.hop_s = cfg_.hop_s;
+      in.window_s = cfg_.window_s;
+      in.bn_weight = bn.target_weight;  // the batch-norm steps a method ends with, shrunk as the first response's
+      MethodResult mr = method_.run(*net, in);
+      r.optimizer = std::move(mr.optimizer);
+      r.summary = fmt::format("{} from the calibration model: {}; {} replayed windows", method_.name, mr.summary,
+                              replay_windows());
+      if (cfg_.target_bn && !method_.ends_with_bn) {
         // Shrunk towards its own statistics (of the batches it trained on), as the first
         // response's are towards the calibration's.
         adabn(*net, job.train, bn);
@@ -168,7 +141,7 @@ void OnlineAdapter::work(OnlineJob job) {
     meta.model_version = job.version;
     meta.created_utc = model::utc_now_iso8601();
     meta.training_data = fmt::format("{}; adapted online ({}) on {} windows of the session", calibration_.meta.training_data,
-                                     first ? "first response: adabn" : cfg_.method, job.train.size());
+                                     first ? std::string_view("first response: adabn") : method_.name, job.train.size());
     std::erase_if(meta.extra, [](const auto& kv) { return kv.first.starts_with("online_"); });
     meta.extra.insert(meta.extra.end(), {{"online_kind", first ? "first_response" : "adaptation"},
                                          {"online_session", std::to_string(job.session)},

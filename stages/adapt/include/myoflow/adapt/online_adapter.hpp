@@ -22,12 +22,14 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "myoflow/adapt/dataset.hpp"
 #include "myoflow/adapt/guard.hpp"
+#include "myoflow/adapt/registry.hpp"
 #include "myoflow/model/adam.hpp"
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/relabel/stability.hpp"
@@ -35,12 +37,14 @@
 namespace myoflow::adapt {
 
 struct OnlineConfig {
-  std::string method = "scadann-bn";  // scadann-bn, scadann, dann, mv, adabn
+  std::string method = "scadann-bn";  // a name of registry.hpp, resolved once here
   int max_epochs = 0;              // 0: the method's default
   int patience = 0;
   std::uint64_t seed = 1;
   int nice = 10;                      // of the worker thread
-  relabel::StabilityConfig heuristic;  // scadann's own relabelling (step 2); scadann-bn: from the calibration
+  // scadann*: the lengths of its relabelling (step 2); unset: the method's own rule (registry.hpp)
+  std::optional<relabel::StabilityConfig> heuristic;
+  double hop_s = 0.05, window_s = 0.15;  // of the windows (rules in seconds)
   relabel::StabilityConfig evidence;   // the guard's stability measure on held-out windows
   GuardConfig guard;
   bool start_bound = true;  // also bound the source accuracy against the calibration model
@@ -50,9 +54,6 @@ struct OnlineConfig {
   double prior_windows = 0;
   bool target_bn = true;  // re-estimate a trained candidate's batch-norm statistics on the session
 };
-
-/// The method names an OnlineConfig accepts.
-const std::vector<std::string>& online_methods();
 
 struct OnlineJob {
   enum class Kind { first_response, adaptation };
@@ -120,6 +121,7 @@ class OnlineAdapter {
   double source_accuracy_own_bn(const model::ModelFile& m) const;
 
   OnlineConfig cfg_;
+  const Method& method_;
   model::ModelFile calibration_;
   std::string calibration_path_;
   model::ModelFile served_;
