@@ -1,0 +1,104 @@
+// The infer stage's library: the decision post-processing (infer/decision.hpp) and the swap
+// rules of ModelWorker (infer/model_worker.hpp), on real model files.
+
+#include <doctest/doctest.h>
+
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "myoflow/infer/decision.hpp"
+#include "myoflow/infer/model_worker.hpp"
+#include "myoflow/model/classifier.hpp"
+#include "myoflow/model/model_file.hpp"
+#include "myoflow/model/tsd_dnn.hpp"
+#include "myoflow/runtime/error.hpp"
+
+using namespace myoflow;
+
+namespace {
+
+std::vector<std::uint8_t> model_bytes(std::uint64_t version, std::size_t inputs = 6, std::size_t classes = 3,
+                                      const char* set = "td") {
+  model::TsdDnnConfig c;
+  c.n_inputs = inputs;
+  c.n_classes = classes;
+  const model::TsdDnn net(c);
+  model::ModelMeta meta;
+  for (std::size_t k = 0; k < classes; ++k) meta.class_names.push_back(fmt::format("g{}", k));
+  meta.feature_set = set;
+  meta.model_version = version;
+  return model::serialize(model::to_model_file(net, meta));
+}
+
+// Submits one update and waits for the worker's answer: the model it readied, or nullptr.
+std::unique_ptr<model::Classifier> offer(infer::ModelWorker& w, std::vector<std::uint8_t> bytes, std::uint64_t v) {
+  w.submit(std::move(bytes), v);
+  w.drain();
+  return w.ready();
+}
+
+}  // namespace
+
+TEST_SUITE("infer") {
+
+TEST_CASE("vote reports the majority of the last N decisions, ties to the most recent") {
+  infer::Vote v(3);
+  CHECK(v.add(2) == -1);  // 2, -1, -1: the unseen ones count as no decision
+  CHECK(v.add(2) == 2);
+  CHECK(v.add(1) == 2);   // 2, 2, 1
+  CHECK(v.add(1) == 1);   // 2, 1, 1
+  CHECK(v.add(0) == 1);   // 1, 1, 0
+  CHECK(v.add(2) == 2);   // 1, 0, 2: a three-way tie goes to the newest
+  infer::Vote one(1);
+  for (std::int32_t g : {0, 4, -1, 2}) CHECK(one.add(g) == g);
+}
+
+TEST_CASE("reject_below turns a weak top probability into no decision, before the vote") {
+  infer::Decider d(0.6, 1);
+  const std::vector<float> weak = {0.5f, 0.3f, 0.2f}, strong = {0.1f, 0.8f, 0.1f};
+  CHECK(d.decide(0, weak) == -1);
+  CHECK(d.decide(1, strong) == 1);
+  CHECK(d.decide(-1, strong) == -1);  // the classifier's own "cannot classify" stays
+  infer::Decider off(0, 1);
+  CHECK(off.decide(0, weak) == 0);
+  infer::Decider voted(0.6, 3);
+  voted.decide(1, strong);
+  voted.decide(1, strong);
+  CHECK(voted.decide(0, weak) == 1);  // the rejected window is a -1 vote, outvoted
+  CHECK_THROWS_AS(infer::Decider(1.0, 1), Error);
+  CHECK_THROWS_AS(infer::Decider(-0.1, 1), Error);
+  CHECK_THROWS_AS(infer::Decider(0.5, 0), Error);
+}
+
+TEST_CASE("a model update swaps in only if it parses, fits the served layout and is newer") {
+  infer::ModelWorker w(6, 3, "td", 4);
+  CHECK(offer(w, model_bytes(5), 5) != nullptr);
+  CHECK(w.rejected() == 0);
+  CHECK(offer(w, model_bytes(5), 5) == nullptr);  // not newer than the 5 just accepted
+  CHECK(offer(w, model_bytes(3), 3) == nullptr);  // older
+  CHECK(offer(w, model_bytes(9, 7), 9) == nullptr);  // reads 7 values
+  CHECK(offer(w, model_bytes(9, 6, 4), 9) == nullptr);  // 4 classes
+  CHECK(offer(w, model_bytes(9, 6, 3, "htd"), 9) == nullptr);  // another feature set
+  std::vector<std::uint8_t> torn = model_bytes(9);
+  torn.resize(torn.size() / 2);
+  CHECK(offer(w, torn, 9) == nullptr);
+  CHECK(w.rejected() == 6);
+  auto next = offer(w, model_bytes(9), 9);
+  REQUIRE(next != nullptr);
+  CHECK(next->meta().model_version == 9);
+  w.retire(std::move(next));
+}
+
+TEST_CASE("of several updates waiting, the newest accepted one is what swaps in") {
+  infer::ModelWorker w(6, 3, "td", 1);
+  w.submit(model_bytes(2), 2);
+  w.submit(model_bytes(3), 3);
+  w.drain();
+  auto c = w.ready();
+  REQUIRE(c != nullptr);
+  CHECK(c->meta().model_version == 3);
+  CHECK(w.ready() == nullptr);
+}
+
+}  // TEST_SUITE
