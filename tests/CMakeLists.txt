@@ -1,15 +1,16 @@
 find_package(doctest REQUIRED)
 include(doctest)
 
+# doctest's runner (main.cpp), compiled once for the four test programs.
+add_library(myoflow_test_main OBJECT main.cpp)
+target_link_libraries(myoflow_test_main PUBLIC doctest::doctest)
+
 # Unit tests: pure computation, no IPC; run anywhere.
 # tests/unit/<module>/<thing>_test.cpp mirrors the header it tests.
 file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
-# statistics.cpp: the evaluate command's method comparisons, plain functions tested on their own;
-# algorithmic_delay.cpp: bench latency's delays read from a graph.
-add_executable(myoflow_unit_tests main.cpp ${MYOFLOW_UNIT_TESTS} ${PROJECT_SOURCE_DIR}/tools/myoflow/statistics.cpp
-               ${PROJECT_SOURCE_DIR}/tools/myoflow/algorithmic_delay.cpp)
+add_executable(myoflow_unit_tests $<TARGET_OBJECTS:myoflow_test_main> ${MYOFLOW_UNIT_TESTS})
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
-                      myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record)
+                      myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record myoflow::infer myoflow::eval)
 # The pipeline tests ask the stage executables to describe themselves.
 add_dependencies(myoflow_unit_tests myoflow myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink myoflow-relabel myoflow-adapt myoflow-record)
 # Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.
@@ -23,7 +24,7 @@ add_executable(myoflow-test-peer integration/peer.cpp)
 target_link_libraries(myoflow-test-peer PRIVATE myoflow::runtime iceoryx_binding_c::iceoryx_binding_c)
 myoflow_warnings(myoflow-test-peer)
 
-add_executable(myoflow_integration_tests main.cpp integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
+add_executable(myoflow_integration_tests $<TARGET_OBJECTS:myoflow_test_main> integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
                integration/transport_test.cpp integration/selfcal_test.cpp integration/bench_latency_test.cpp integration/security_test.cpp
                integration/record_test.cpp)
 target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features myoflow::sink
@@ -46,7 +47,7 @@ add_executable(myoflow-fault-probe fault/probe.cpp)
 target_link_libraries(myoflow-fault-probe PRIVATE myoflow::runtime)
 myoflow_warnings(myoflow-fault-probe)
 file(GLOB MYOFLOW_FAULT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fault/*_test.cpp)
-add_executable(myoflow_fault_tests main.cpp ${MYOFLOW_FAULT_TESTS})
+add_executable(myoflow_fault_tests $<TARGET_OBJECTS:myoflow_test_main> ${MYOFLOW_FAULT_TESTS})
 target_link_libraries(myoflow_fault_tests PRIVATE doctest::doctest myoflow::runtime)
 target_compile_definitions(myoflow_fault_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 myoflow_warnings(myoflow_fault_tests)
@@ -72,7 +73,7 @@ add_test(NAME "tool: myoflow features check passes htd against the LibEMG fixtur
 
 # Benchmark commands in their short modes (seconds), as CI runs them; built with the benchmarks.
 if(TARGET myoflow-bench-compute)
-  add_executable(myoflow_bench_tests main.cpp bench/bench_test.cpp)
+  add_executable(myoflow_bench_tests $<TARGET_OBJECTS:myoflow_test_main> bench/bench_test.cpp)
   target_link_libraries(myoflow_bench_tests PRIVATE doctest::doctest myoflow::runtime)
   myoflow_warnings(myoflow_bench_tests)
   add_dependencies(myoflow_bench_tests myoflow myoflow-bench-pingpong myoflow-bench-compute myoflow-bench-inference

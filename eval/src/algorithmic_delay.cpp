@@ -1,4 +1,4 @@
-#include "algorithmic_delay.hpp"
+#include "myoflow/eval/algorithmic_delay.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "myoflow/filter/notch.hpp"
 #include "myoflow/runtime/error.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 namespace {
 
 // A node's parameter as written in the graph, else its stage's default.
@@ -121,4 +121,4 @@ double total_ms(const std::vector<DelayTerm>& terms) noexcept {
   return sum;
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

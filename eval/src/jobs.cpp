@@ -1,4 +1,4 @@
-#include "eval_jobs.hpp"
+#include "myoflow/eval/jobs.hpp"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 
 #include <fmt/format.h>
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 Progress::Progress(std::string what, std::size_t total, double every_s)
     : what_(std::move(what)),
@@ -86,4 +86,4 @@ void run_jobs(std::size_t n, int workers, const std::function<void(std::size_t)>
   if (first) std::rethrow_exception(first);
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

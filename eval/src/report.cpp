@@ -1,4 +1,4 @@
-#include "eval_report.hpp"
+#include "myoflow/eval/report.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -9,10 +9,10 @@
 
 #include <fmt/format.h>
 
-#include "statistics.hpp"
+#include "myoflow/eval/statistics.hpp"
 #include "myoflow/runtime/error.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 namespace {
 std::string pct(double v) { return v < 0 ? "–" : fmt::format("{:.1f}", 100 * v); }
@@ -155,4 +155,4 @@ void Report::write(const std::string& dir, const std::string& name) const {
   if (!md || !cv) throw Error(Exit::usage, "--out: could not write {}/{}.md and .csv (is the folder writable?)", dir, name);
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

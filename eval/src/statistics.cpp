@@ -1,4 +1,4 @@
-#include "statistics.hpp"
+#include "myoflow/eval/statistics.hpp"
 
 #include "myoflow/runtime/error.hpp"
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numeric>
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 namespace {
 /// Ranks of v (1 = smallest), ties averaged; also the tie-correction sum of t^3 - t.
@@ -96,4 +96,4 @@ double cohens_dz(const std::vector<double>& a, const std::vector<double>& b) {
   return sd > 0 ? m / sd : 0.0;
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

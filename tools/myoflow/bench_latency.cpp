@@ -17,7 +17,7 @@
 #include <sstream>
 #include <thread>
 
-#include "algorithmic_delay.hpp"
+#include "myoflow/eval/algorithmic_delay.hpp"
 #include "bench_report.hpp"
 #include "commands.hpp"
 #include "myoflow/ingest/source.hpp"
@@ -31,6 +31,8 @@
 #include "myoflow/sink/trace_records.hpp"
 
 namespace myoflow::tool {
+
+using namespace eval;  // the harness (eval/): jobs, methods, reports, statistics, delays
 using namespace runtime;
 
 namespace {

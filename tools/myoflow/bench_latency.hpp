@@ -2,7 +2,7 @@
 // `myoflow bench latency <graph>`: runs a graph on a recording with a bench sink at its end and
 // reports, from the traces the data carries, per stage (compute) and per hop (transport) and end
 // to end: count, p50, p90, p99, p99.9, max; throughput; drops and gaps; and apart from them the
-// algorithmic delay (algorithmic_delay.hpp). With --stress it runs the graph a second time while
+// algorithmic delay (eval/algorithmic_delay.hpp). With --stress it runs the graph a second time while
 // an adaptation trains in another process at lower priority, and sets the two runs side by side.
 //
 // What it writes into the results folder (docs/benchmarks.md):

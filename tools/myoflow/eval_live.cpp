@@ -15,9 +15,9 @@
 #include <fmt/ranges.h>
 
 #include "commands.hpp"
-#include "eval_jobs.hpp"
+#include "myoflow/eval/jobs.hpp"
 #include "eval_protocols.hpp"
-#include "eval_report.hpp"
+#include "myoflow/eval/report.hpp"
 #include "data.hpp"
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/train.hpp"
@@ -27,6 +27,8 @@
 #include "myoflow/runtime/log.hpp"
 
 namespace myoflow::tool {
+
+using namespace eval;  // the harness (eval/): jobs, methods, reports, statistics, delays
 
 namespace {
 

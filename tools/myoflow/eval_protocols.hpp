@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "eval_jobs.hpp"
+#include "myoflow/eval/jobs.hpp"
 
 namespace myoflow::tool {
 
@@ -31,7 +31,7 @@ struct SubjectResult {
   std::map<std::string, std::vector<std::pair<double, double>>> quality;
 };
 SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::string>& methods, const std::vector<int>& days,
-                             int subject, Progress& progress);
+                             int subject, eval::Progress& progress);
 
 /// The live protocol (eval_live.cpp): the real process graph through each subject's days in
 /// order, a session per day, the static model beside it; per day static, served, the offline

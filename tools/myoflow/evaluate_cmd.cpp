@@ -29,10 +29,10 @@
 
 #include "commands.hpp"
 #include "data.hpp"
-#include "eval_jobs.hpp"
-#include "eval_methods.hpp"
+#include "myoflow/eval/jobs.hpp"
+#include "myoflow/eval/methods.hpp"
 #include "eval_protocols.hpp"
-#include "eval_report.hpp"
+#include "myoflow/eval/report.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/threads.hpp"
 #include "myoflow/relabel/quality.hpp"
@@ -40,6 +40,8 @@
 #include "myoflow/runtime/log.hpp"
 
 namespace myoflow::tool {
+
+using namespace eval;  // the harness (eval/): jobs, methods, reports, statistics, delays
 
 namespace {
 

@@ -1,4 +1,4 @@
-// The algorithmic delay of `myoflow bench latency` (tools/myoflow/algorithmic_delay.hpp), read
+// The algorithmic delay of `myoflow bench latency` (eval/algorithmic_delay.hpp), read
 // from graph files checked against the built stages.
 
 #include <doctest/doctest.h>
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "../../../tools/myoflow/algorithmic_delay.hpp"
+#include "myoflow/eval/algorithmic_delay.hpp"
 #include "myoflow/filter/butterworth.hpp"
 #include "myoflow/filter/group_delay.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -16,18 +16,18 @@
 using namespace myoflow;
 
 namespace {
-std::vector<tool::DelayTerm> terms_of(const std::string& yaml, const std::string& sink) {
+std::vector<eval::DelayTerm> terms_of(const std::string& yaml, const std::string& sink) {
   const auto path = std::filesystem::temp_directory_path() / "myoflow-algorithmic-delay-test.yaml";
   std::ofstream(path) << yaml;
   const auto g = pipeline::load_graph(path.string());
   const auto checked = pipeline::check_graph(g, runtime::executable_dir());
   REQUIRE(checked.ok());
-  auto t = tool::algorithmic_delay(g, checked, sink, 1000.0);
+  auto t = eval::algorithmic_delay(g, checked, sink, 1000.0);
   std::filesystem::remove(path);
   return t;
 }
 // The term called `what`; a test fails (throws) if there is none.
-const tool::DelayTerm& term(const std::vector<tool::DelayTerm>& t, const std::string& what) {
+const eval::DelayTerm& term(const std::vector<eval::DelayTerm>& t, const std::string& what) {
   for (const auto& x : t)
     if (x.what == what) return x;
   throw std::runtime_error("no delay term '" + what + "'");
@@ -40,7 +40,7 @@ TEST_CASE("classify graph: half the 150 ms window plus the band-pass group delay
   const auto g = pipeline::load_graph(std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/classify.yaml");
   const auto checked = pipeline::check_graph(g, runtime::executable_dir());
   REQUIRE(checked.ok());
-  const auto t = tool::algorithmic_delay(g, checked, "sink", 1000.0);
+  const auto t = eval::algorithmic_delay(g, checked, "sink", 1000.0);
   REQUIRE(t.size() == 2);
   const auto& window = term(t, "half window");
   CHECK(window.ms == 75.0);
@@ -51,7 +51,7 @@ TEST_CASE("classify graph: half the 150 ms window plus the band-pass group delay
   CHECK(filt.ms == doctest::Approx(expected));
   CHECK(filt.ms > 0.5);
   CHECK(filt.ms < 20);
-  CHECK(tool::total_ms(t) == doctest::Approx(75.0 + expected));
+  CHECK(eval::total_ms(t) == doctest::Approx(75.0 + expected));
   CHECK(filt.detail.find("geometric centre 99.5 Hz") != std::string::npos);
 }
 
@@ -87,7 +87,7 @@ nodes:
   CHECK(vote.detail.find("stability heuristic") != std::string::npos);
   const auto& filt = term(t, "filter group delay");  // the reference mode filters in features
   CHECK(filt.node == "features");
-  CHECK(tool::total_ms(t) == doctest::Approx(75.0 + filt.ms));
+  CHECK(eval::total_ms(t) == doctest::Approx(75.0 + filt.ms));
 }
 
 }  // TEST_SUITE

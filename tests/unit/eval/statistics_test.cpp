@@ -1,4 +1,4 @@
-// The method-comparison statistics of `myoflow evaluate` (tools/myoflow/statistics.hpp), against
+// The method-comparison statistics of `myoflow evaluate` (eval/statistics.hpp), against
 // SciPy 1.10 on small vectors: scipy.stats.wilcoxon(a, b, correction=False, method="approx"),
 // mean rankdata(-scores) per block, and Holm's adjustment worked by hand.
 
@@ -8,9 +8,9 @@
 
 #include "myoflow/runtime/error.hpp"
 
-#include "../../../tools/myoflow/statistics.hpp"
+#include "myoflow/eval/statistics.hpp"
 
-using namespace myoflow::tool;
+using namespace myoflow::eval;
 
 namespace {
 const std::vector<double> a = {0.91, 0.88, 0.95, 0.80, 0.86, 0.90, 0.93, 0.85, 0.89, 0.92};

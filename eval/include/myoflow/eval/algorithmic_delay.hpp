@@ -21,7 +21,7 @@
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/graph.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 struct DelayTerm {
   std::string node;      // the node it comes from
@@ -39,4 +39,4 @@ std::vector<DelayTerm> algorithmic_delay(const pipeline::Graph& g, const pipelin
 /// Sum of the terms on the path.
 double total_ms(const std::vector<DelayTerm>& terms) noexcept;
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

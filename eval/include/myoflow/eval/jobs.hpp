@@ -11,7 +11,7 @@
 #include <mutex>
 #include <string>
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 /// A progress bar over `total` steps: on a terminal one line rewritten in place, otherwise a
 /// plain line at most every `every_s` seconds (and at the end), so CI logs stay short.
@@ -40,4 +40,4 @@ class Progress {
 /// jobs not yet started are then skipped.
 void run_jobs(std::size_t n, int workers, const std::function<void(std::size_t)>& job);
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

@@ -13,7 +13,7 @@
 #include "myoflow/adapt/train.hpp"
 #include "myoflow/model/network.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 /// Every method name run_method knows, in the order the tables list them.
 const std::vector<std::string>& method_names();
@@ -39,4 +39,4 @@ struct MethodInputs {
 /// window, -1 dropped), empty for methods that make none. Error(usage) for an unknown name.
 std::vector<std::int32_t> run_method(const std::string& name, model::Network& net, const MethodInputs& in);
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 /// One row of a paper table, as printed there (strings: "N/A", "<0.00001" and "1" stay as they
 /// are); "" where the paper does not give the figure.
@@ -54,4 +54,4 @@ struct Report {
 double mean_of(const std::vector<double>& v);
 double std_of(const std::vector<double>& v);  // population (ddof 0)
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 /// Mean rank of each method over the blocks (rank 1 = the highest accuracy; ties get the mean
 /// of the ranks they span). scores[method][block].
@@ -24,4 +24,4 @@ std::vector<double> holm(const std::vector<double>& p);
 /// Cohen's dz: mean(a - b) / sd(a - b) (sd with n - 1); 0 when the differences do not vary.
 double cohens_dz(const std::vector<double>& a, const std::vector<double>& b);
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval
