@@ -33,13 +33,21 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 and the bundled recording
 find_package(yaml-cpp REQUIRED)  # graph files
 
-# Warnings are errors in our own code only; the generated C gets the same set minus the
-# pedantic checks its macros trip.
+# Warnings in our own code only; the generated C gets the same set minus the pedantic checks its
+# macros trip. As errors (MYOFLOW_WERROR) where this is the project being built, as CI builds it;
+# a project that adds myoflow with add_subdirectory, perhaps with a newer compiler that warns
+# more, gets the warnings without failing on them.
+option(MYOFLOW_WERROR "Treat compiler warnings in myoflow's code as errors" ${MYOFLOW_TOP_LEVEL})
 set(MYOFLOW_CXX_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-    -Wnon-virtual-dtor -Wold-style-cast -Wnull-dereference -Wdouble-promotion -Werror)
+    -Wnon-virtual-dtor -Wold-style-cast -Wnull-dereference -Wdouble-promotion)
+set(MYOFLOW_C_WARNINGS -Wall -Wextra)
+if(MYOFLOW_WERROR)
+  list(APPEND MYOFLOW_CXX_WARNINGS -Werror)
+  list(APPEND MYOFLOW_C_WARNINGS -Werror)
+endif()
 function(myoflow_warnings target)
   target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${MYOFLOW_CXX_WARNINGS}>
-                                           $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Werror>)
+                                           $<$<COMPILE_LANGUAGE:C>:${MYOFLOW_C_WARNINGS}>)
 endfunction()
 
 if(MYOFLOW_FUZZ)

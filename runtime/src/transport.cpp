@@ -150,6 +150,10 @@ dds_entity_t Transport::Impl::dds_participant() {
       throw Error(Exit::usage,
                   "the Cyclone DDS configuration in effect (CYCLONEDDS_URI) enables shared memory, but this node "
                   "runs without iceoryx (iox=false): use a configuration without <SharedMemory> (deploy/cyclonedds-udp.xml)");
+    if (iox && !dds_shm_configured)
+      log::warn("the Cyclone DDS configuration in effect (CYCLONEDDS_URI) has no shared memory: this node's dds "
+                "edges go over UDP on loopback instead; unset CYCLONEDDS_URI, or use deploy/cyclonedds-shm.xml, "
+                "for shared memory");
     participant = dds_create_participant(static_cast<dds_domainid_t>(opts.dds_domain), nullptr, nullptr);
     if (participant < 0)
       throw Error(Exit::unavailable, "cannot create a DDS participant in domain {}: {}", opts.dds_domain,

@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <map>
 
@@ -53,10 +55,12 @@ TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP
     ++per_path[r.at("path")];
     CHECK(r.at("received") == "60");
     CHECK(r.at("lost") == "0");
-    const double p50 = std::stod(r.at("one_way_p50_us")), p99 = std::stod(r.at("one_way_p99_us"));
+    // The order of the quantiles holds by construction (runtime/quantile.hpp, unit-tested). What
+    // can go wrong here is the measurement: a one-way trip is part of its round trip (both on
+    // this machine's one clock), so its median cannot exceed the round trip's.
+    const double p50 = std::stod(r.at("one_way_p50_us")), rtt50 = std::stod(r.at("rtt_p50_us"));
     CHECK(p50 > 0);
-    CHECK(p99 >= p50);
-    CHECK(std::stod(r.at("one_way_max_us")) >= p99);
+    CHECK(p50 <= rtt50);
     // Shared memory and loans where the path promises them, and only there.
     const bool shm = r.at("path") != "dds-udp";
     CHECK(r.at("shm") == (shm ? "1" : "0"));
@@ -110,7 +114,7 @@ TEST_CASE("bench inference --quick times the ConvNet, the TSD DNN and the LDA pe
     CHECK(r.at("impl") == "myoflow");
     CHECK(r.at("count") == "300");
     CHECK(std::stod(r.at("p50_us")) > 0);
-    CHECK(std::stod(r.at("p99_us")) >= std::stod(r.at("p50_us")));
+    CHECK(std::isfinite(std::stod(r.at("max_us"))));
   }
   REQUIRE(by.count("tsd_dnn/256"));
   CHECK(std::stod(by["tsd_dnn/256"].at("windows_per_s")) > 0);

@@ -53,16 +53,22 @@ void pub(Node& node) {
   for (std::uint64_t i = 0; i < count && node.running(); ++i) {
     sleep_until_ns(t0 + static_cast<std::int64_t>(static_cast<double>(i) * 1e9 / rate));
     const std::int64_t t_start = now_ns();
-    auto m = out.loan();
-    if (!m) continue;  // counted as dropped on the port: the test requires none
-    start_trace(m->hdr, 1, t_start, -1, node.stage_id(), t_start);
-    m->n_channels = 1;
-    m->n_samples = 1;
-    m->sample_rate_hz = 1000;
-    m->first_sample_index = i;
-    m->data[0][0] = static_cast<float>(i);
-    if (i + 1 == count) m->hdr.flags |= msg::flag_end_of_stream;
-    std::move(m).publish();
+    const auto fill = [&](msg::SampleBlock& m) {
+      start_trace(m.hdr, 1, t_start, -1, node.stage_id(), t_start);
+      m.n_channels = 1;
+      m.n_samples = 1;
+      m.sample_rate_hz = 1000;
+      m.first_sample_index = i;
+      m.data[0][0] = static_cast<float>(i);
+    };
+    if (i + 1 == count) {
+      node.end_stream(out, fill);  // the last one carries the end of stream, through a full pool too
+    } else if (auto m = out.loan()) {
+      fill(*m);
+      std::move(m).publish();
+    } else {
+      continue;  // counted as dropped on the port
+    }
     publish.record(now_ns() - t_start);
   }
   fmt::print("published={} dropped={} elapsed_ms={:.1f} publish_p50_ns={} publish_p99_ns={}\n", out.counters().messages,
@@ -82,7 +88,7 @@ void sub(Node& node) {
     node.wait(50'000'000);
     while (auto m = in.take()) {
       last_index = m->first_sample_index;
-      end = (m->hdr.flags & msg::flag_end_of_stream) != 0;
+      end = msg::is_end_of_stream(m->hdr);
       if (delay.count() > 0) std::this_thread::sleep_for(delay);
       if (end) break;
     }
@@ -107,7 +113,7 @@ void watch(Node& node) {
     node.wait(std::max<std::int64_t>(0, next - now_ns()));
     while (auto m = in.take()) {
       if (m->hdr.n_trace > 0) e2e.record(m.t_taken_ns() - m->hdr.trace[0].t_in_ns);
-      end = (m->hdr.flags & msg::flag_end_of_stream) != 0;
+      end = msg::is_end_of_stream(m->hdr);
       if (delay.count() > 0) std::this_thread::sleep_for(delay);
       if (end) break;
     }

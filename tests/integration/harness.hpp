@@ -80,10 +80,10 @@ struct Graph {
   runtime::Roudi roudi;
   std::vector<std::pair<std::string, runtime::ChildProcess>> stages;
 
-  explicit Graph(const std::string& name) {
+  explicit Graph(const std::string& name, const std::vector<runtime::Mempool>& pools = runtime::default_mempools()) {
     dir = (std::filesystem::temp_directory_path() / name).string();
     std::filesystem::create_directories(dir);
-    roudi = runtime::Roudi::start(runtime::default_mempools(), dir);
+    roudi = runtime::Roudi::start(pools, dir);
   }
   /// Starts argv with name=<name> and waits until it reports ready.
   void start(const std::string& name, std::vector<std::string> argv) {

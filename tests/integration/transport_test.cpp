@@ -4,6 +4,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 #include <csignal>
 #include <filesystem>
 #include <map>
@@ -47,6 +49,11 @@ Peer start(const Env& env, const std::string& name, std::vector<std::string> arg
   o.stderr_path = p.log;
   o.ready_pipe = true;
   o.env = extra_env;
+  // Hermetic: the DDS configuration is the test's, never the one of the shell that runs it
+  // (a CYCLONEDDS_URI without <SharedMemory> there would turn every dds case into UDP).
+  const bool uri_given = std::any_of(extra_env.begin(), extra_env.end(),
+                                     [](const auto& kv) { return kv.first == "CYCLONEDDS_URI"; });
+  if (!uri_given) o.env.emplace_back("CYCLONEDDS_URI", std::string(myoflow::runtime::dds_config_xml(myoflow::runtime::DdsConfig::shm)));
   args.insert(args.begin(), {peer_path(), "name=" + name, "stats="});
   p.process = ChildProcess::spawn(args, o);
   if (expect_ready) REQUIRE_MESSAGE(p.process.wait_ready(20), read_file(p.log));
