@@ -11,23 +11,16 @@
 // stream finishes the last one and is forwarded (a LabelSpan with FLAG_END_OF_STREAM, no windows).
 // Over a whole session the spans, applied in order, equal `myoflow relabel` offline on the same
 // predictions (tested). Decision delay (windows between a window's arrival and its first label)
-// is logged per sequence and at the end.
+// is logged per sequence and at the end. The sequencing, the spans and the dump:
+// relabel/online_relabeller.hpp.
 
-#include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <optional>
-#include <variant>
 
+#include "myoflow/relabel/online_relabeller.hpp"
 #include "myoflow/relabel/stability.hpp"
-#include "myoflow/relabel/stability_stream.hpp"
-#include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
-#include "myoflow/runtime/latency_histogram.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
-#include "myoflow/runtime/quantile.hpp"
-#include "myoflow/runtime/npy.hpp"
 #include "myoflow/runtime/trace.hpp"
 
 using namespace myoflow;
@@ -55,27 +48,6 @@ std::vector<ParamSpec> specs() {
   return s;
 }
 
-using Stream = std::variant<relabel::StabilityStream, relabel::MvStream>;
-
-double quantile(std::vector<std::size_t> v, double q) { return static_cast<double>(runtime::nearest_rank_unsorted(v, q)); }
-
-// What the stage keeps to answer `dump=`: every row and the applied labels, all sequences.
-struct Dump {
-  std::vector<float> probs;
-  std::vector<std::int32_t> offsets{0}, online, windows, versions;
-  std::size_t classes = 0;
-  void write(const std::string& dir) const {
-    std::filesystem::create_directories(dir);
-    const std::size_t n = online.size();
-    write_npy(dir + "/probs.npy", {n, classes}, probs.data());
-    write_npy(dir + "/offsets.npy", {offsets.size()}, offsets.data());
-    write_npy(dir + "/online.npy", {n}, online.data());
-    write_npy(dir + "/windows.npy", {n}, windows.data());
-    write_npy(dir + "/versions.npy", {n}, versions.data());
-    log::info("dumped {} windows in {} sequences to {}", n, offsets.size() - 1, dir);
-  }
-};
-
 void run(Node& node) {
   const Params& p = node.params();
   const std::string method = p.str("method"), scope = p.str("scope");
@@ -84,13 +56,19 @@ void run(Node& node) {
   if (scope != "session" && scope != "recording")
     throw Error(Exit::usage, "scope={} is not one of session, recording", scope);
   const double hop_s = p.real("hop_s");
-  const auto cfg = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"),
-                                                          p.real("look_back_s"), hop_s, p.real("threshold"),
-                                                          p.flag("look_back"));
+  relabel::OnlineRelabelConfig rc;
+  rc.method = method == "heuristic" ? relabel::OnlineRelabelConfig::Method::heuristic
+                                    : relabel::OnlineRelabelConfig::Method::mv;
+  rc.heuristic = relabel::stability_config_from_seconds(p.real("window_s"), p.real("max_unstable_s"),
+                                                        p.real("look_back_s"), hop_s, p.real("threshold"),
+                                                        p.flag("look_back"));
   const double mv_h = std::round(p.real("mv_half_window_s") / hop_s);
   if (!(mv_h >= 1 && mv_h < 1e9)) throw Error(Exit::usage, "mv_half_window_s is under one hop of {} s", hop_s);
-  const auto mv_half = static_cast<std::size_t>(mv_h);
-  const bool by_recording = scope == "recording";
+  rc.mv_half_window = static_cast<std::size_t>(mv_h);
+  rc.by_recording = scope == "recording";
+  rc.keep_dump = !p.str("dump").empty();
+  relabel::OnlineRelabeller relabeller(rc);
+  const auto& cfg = rc.heuristic;
 
   auto in = node.subscriber<msg::Prediction>("in");
   auto out = node.publisher<msg::LabelSpan>("out");
@@ -100,72 +78,30 @@ void run(Node& node) {
     log::info("stability heuristic: W {} windows, theta {}, L {}, look-back {}, per {}", cfg.window, cfg.threshold,
               cfg.max_unstable, cfg.look_back ? fmt::format("{}", cfg.look_back_segments) : std::string("off"), scope);
   else
-    log::info("multiple votes: half-window {} windows, per {}", mv_half, scope);
+    log::info("multiple votes: half-window {} windows, per {}", rc.mv_half_window, scope);
   node.ready();
 
-  std::optional<Stream> stream;
-  std::size_t classes = 0;
-  std::uint32_t session = 0, recording = 0;
-  std::vector<std::uint64_t> windows, versions;  // per row of the current sequence
-  std::vector<relabel::Decision> decisions;
-  std::vector<std::int32_t> labels;              // the current sequence's applied labels
-  std::vector<std::size_t> first_delay;  // this sequence's (kept with it, like its rows)
-  LatencyHistogram all_delays;           // the whole run's, in windows: fixed size however long the run
-  std::vector<bool> decided;
-  std::uint64_t spans = 0, sequences = 0, refused = 0, lost = 0;
-  std::size_t kinds[3] = {0, 0, 0};
-  Dump dump;
-  const bool dumping = !p.str("dump").empty();
-
-  // Publishes what `decisions` holds, each span with the header of the message that decided it.
+  std::vector<relabel::Span> spans;
+  std::uint64_t refused = 0, lost = 0;
+  // Publishes the spans decided by the message `cause` (taken at t_in), each with its header.
   auto publish = [&](const msg::Header& cause, std::int64_t t_in) {
-    for (const auto& d : decisions) {
-      for (std::size_t t = d.first; t <= d.last; ++t)
-        if (!decided[t]) {
-          decided[t] = true;
-          first_delay.push_back(d.decided_at - t);
-        }
-      ++kinds[static_cast<int>(d.kind)];
+    for (const relabel::Span& d : spans) {
       auto span = out.loan();
       if (!span) continue;  // counted on the port
       continue_trace(span->hdr, cause, node.stage_id(), t_in);
       msg::clear_end_of_stream(span->hdr);
       span->hdr.label = -1;  // a span has no single ground truth
-      span->first_window = windows[d.first];
-      span->last_window = windows[d.last];
-      span->gesture = d.label;
+      span->first_window = d.first_window;
+      span->last_window = d.last_window;
+      span->gesture = d.gesture;
       span->kind = static_cast<std::uint32_t>(d.kind);
-      span->model_version = versions[d.last];
+      span->model_version = d.model_version;
       std::move(span).publish();
-      ++spans;
     }
-    relabel::apply(decisions, labels);
-    decisions.clear();
-  };
-  auto close_sequence = [&](const msg::Header& cause, std::int64_t t_in) {
-    if (!stream || windows.empty()) return;
-    std::visit([&](auto& s) { s.finish(decisions); }, *stream);
-    publish(cause, t_in);
-    labels.resize(windows.size(), -1);
-    ++sequences;
-    std::size_t kept = 0;
-    for (auto l : labels) kept += l >= 0 ? 1 : 0;
-    log::info("sequence {} (session {}, recording {}): {} windows, {} kept; first-decision delay p50 {} p99 {} max {} windows",
-              sequences, session, recording, windows.size(), kept, quantile(first_delay, 0.5),
-              quantile(first_delay, 0.99), quantile(first_delay, 1.0));
-    if (dumping) {
-      dump.online.insert(dump.online.end(), labels.begin(), labels.end());
-      for (auto w : windows) dump.windows.push_back(static_cast<std::int32_t>(w));
-      for (auto v : versions) dump.versions.push_back(static_cast<std::int32_t>(v));
-      dump.offsets.push_back(static_cast<std::int32_t>(dump.online.size()));
-    }
-    for (const auto d : first_delay) all_delays.record(static_cast<std::int64_t>(d));
-    first_delay.clear();
-    windows.clear();
-    versions.clear();
-    labels.clear();
-    decided.clear();
-    std::visit([](auto& s) { s.reset(); }, *stream);
+    spans.clear();
+    for (const auto& q : relabeller.take_finished())
+      log::info("sequence {} (session {}, recording {}): {} windows, {} kept; first-decision delay p50 {} p99 {} max {} "
+                "windows", q.index, q.session, q.recording, q.windows, q.kept, q.delay_p50, q.delay_p99, q.delay_max);
   };
 
   bool end = false;
@@ -174,45 +110,25 @@ void run(Node& node) {
     while (auto pr = in.take()) {
       const bool last = msg::is_end_of_stream(pr->hdr);
       if (pr->n_classes > 0) {
-        if (pr->n_classes > msg::max_classes) {
-          ++refused;
-          continue;
-        }
-        if (classes == 0) {
-          classes = pr->n_classes;
-          dump.classes = classes;
-          if (method == "heuristic") stream.emplace(std::in_place_index<0>, classes, cfg);
-          else stream.emplace(std::in_place_index<1>, classes, mv_half);
-        } else if (pr->n_classes != classes) {
-          if (refused++ == 0)
-            log::error("window {}: {} classes, the stream had {}; refusing such predictions", pr->window_index,
-                       pr->n_classes, classes);
-          continue;
-        }
-        const bool boundary = !windows.empty() &&
-                              (pr->hdr.session_id != session || (by_recording && pr->hdr.recording_id != recording));
-        if (boundary) close_sequence(pr->hdr, pr.t_taken_ns());
-        session = pr->hdr.session_id;
-        recording = pr->hdr.recording_id;
         if (in.counters().seq.gaps() != lost) {
           log::warn("{} predictions lost before window {}: the sequence continues without them",
                     in.counters().seq.gaps() - lost, pr->window_index);
           lost = in.counters().seq.gaps();
         }
         try {
-          std::visit([&](auto& s) { s.push(pr->probabilities, decisions); }, *stream);
+          if (pr->n_classes > msg::max_classes)
+            throw Error(Exit::data, "window {}: {} classes, a Prediction holds at most {}", pr->window_index,
+                        pr->n_classes, msg::max_classes);
+          relabeller.push({pr->probabilities, pr->n_classes}, pr->window_index, pr->model_version, pr->hdr.session_id,
+                          pr->hdr.recording_id, spans);
         } catch (const Error& e) {
-          if (refused++ == 0) log::error("window {}: {}; refusing such predictions", pr->window_index, e.what());
-          continue;
+          if (refused++ == 0) log::error("{}; refusing such predictions (counted, the first logged)", e.what());
         }
-        windows.push_back(pr->window_index);
-        versions.push_back(pr->model_version);
-        decided.push_back(false);
-        if (dumping) dump.probs.insert(dump.probs.end(), pr->probabilities, pr->probabilities + classes);
-        publish(pr->hdr, pr.t_taken_ns());
+        publish(pr->hdr, pr.t_taken_ns());  // a refused row may still have closed the sequence before it
       }
       if (last) {
-        close_sequence(pr->hdr, pr.t_taken_ns());
+        relabeller.finish(spans);
+        publish(pr->hdr, pr.t_taken_ns());
         node.end_stream(out, [&](msg::LabelSpan& span) {  // forward the end of stream: an empty span
           continue_trace(span.hdr, pr->hdr, node.stage_id(), pr.t_taken_ns());
           span.hdr.label = -1;
@@ -226,14 +142,18 @@ void run(Node& node) {
       }
     }
   }
+  using relabel::DecisionKind;
+  const auto& delays = relabeller.delays();
+  const std::uint64_t kept = relabeller.spans(DecisionKind::kept), relabeled = relabeller.spans(DecisionKind::relabeled),
+                      dropped = relabeller.spans(DecisionKind::dropped);
   log::info("end of stream: {} sequences, {} spans ({} kept, {} relabeled, {} dropped), {} predictions refused, "
             "{} lost; first-decision delay p50 {} p99 {} max {} windows ({:.0f} / {:.0f} / {:.0f} ms at {} s a hop)",
-            sequences, spans, kinds[0], kinds[1], kinds[2], refused, in.counters().seq.gaps(),
-            all_delays.quantile(0.5), all_delays.quantile(0.99), all_delays.max(),
-            static_cast<double>(all_delays.quantile(0.5)) * hop_s * 1e3,
-            static_cast<double>(all_delays.quantile(0.99)) * hop_s * 1e3,
-            static_cast<double>(all_delays.max()) * hop_s * 1e3, hop_s);
-  if (dumping && end) dump.write(p.str("dump"));
+            relabeller.sequences(), kept + relabeled + dropped, kept, relabeled, dropped, refused, in.counters().seq.gaps(),
+            delays.quantile(0.5), delays.quantile(0.99), delays.max(),
+            static_cast<double>(delays.quantile(0.5)) * hop_s * 1e3,
+            static_cast<double>(delays.quantile(0.99)) * hop_s * 1e3, static_cast<double>(delays.max()) * hop_s * 1e3,
+            hop_s);
+  if (rc.keep_dump && end) relabeller.write_dump(p.str("dump"));
   node.stop();
 }
 
