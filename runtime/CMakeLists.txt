@@ -18,6 +18,7 @@ add_library(myoflow_runtime
   src/roudi.cpp
   src/roudi_config.cpp
   src/seq_tracker.cpp
+  src/text.cpp
   src/trace.cpp
   src/transport.cpp)
 add_library(myoflow::runtime ALIAS myoflow_runtime)

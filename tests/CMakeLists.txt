@@ -11,6 +11,11 @@ file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/
 add_executable(myoflow_unit_tests $<TARGET_OBJECTS:myoflow_test_main> ${MYOFLOW_UNIT_TESTS})
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
                       myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record myoflow::infer myoflow::eval)
+if(MYOFLOW_SANITIZE)
+  # The sanitizer tree is built at -O1, where GCC 12 takes the replaced operator delete's free()
+  # for a mismatch with the replaced operator new (which calls malloc): a false positive.
+  set_source_files_properties(unit/model/allocation_counter_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-mismatched-new-delete)
+endif()
 # The pipeline tests ask the stage executables to describe themselves.
 add_dependencies(myoflow_unit_tests myoflow myoflow-ingest myoflow-filter myoflow-features myoflow-infer myoflow-relay myoflow-sink myoflow-relabel myoflow-adapt myoflow-record)
 # Where the fixtures are: MYOFLOW_FIXTURES (environment) overrides the shared/ folder beside the repository.

@@ -9,5 +9,5 @@ myoflow_warnings(myoflow_adapt)
 
 # The adapt stage (build/bin/myoflow-adapt): its main is outside src/, so not in the library.
 add_executable(myoflow-adapt main.cpp)
-target_link_libraries(myoflow-adapt PRIVATE myoflow::adapt myoflow::features myoflow::runtime Threads::Threads)
+target_link_libraries(myoflow-adapt PRIVATE myoflow::adapt myoflow::runtime Threads::Threads)
 myoflow_warnings(myoflow-adapt)

@@ -41,7 +41,6 @@
 #include "myoflow/adapt/registry.hpp"
 #include "myoflow/adapt/session_detector.hpp"
 #include "myoflow/adapt/store.hpp"
-#include "myoflow/features/feature_set.hpp"
 #include "myoflow/model/update.hpp"
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/model_file.hpp"
@@ -181,7 +180,7 @@ void run(Node& node) {
     throw Error(Exit::usage, "{} is an LDA; adaptation trains networks", calibration_path);
   const std::vector<std::int32_t> classes = adapt::class_ids(calibration.meta);
   const std::string set = calibration.meta.feature_set;
-  const std::uint32_t set_id = features::feature_set_id(set);
+  const std::uint32_t set_id = msg::feature_set_id(set);
   const double hop_s = calibration.meta.hop_ms > 0 ? calibration.meta.hop_ms / 1e3 : 0.05;
   const std::size_t input_size = model::network_from_model_file(calibration)->input_size();
   adapt::Dataset source = load_source(p.str("source"), set, classes);

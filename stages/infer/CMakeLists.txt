@@ -8,5 +8,5 @@ target_link_libraries(myoflow_infer PUBLIC myoflow::model myoflow::runtime Threa
 myoflow_warnings(myoflow_infer)
 
 add_executable(myoflow-infer main.cpp)
-target_link_libraries(myoflow-infer PRIVATE myoflow::infer myoflow::model myoflow::features myoflow::runtime)
+target_link_libraries(myoflow-infer PRIVATE myoflow::infer myoflow::model myoflow::runtime)
 myoflow_warnings(myoflow-infer)

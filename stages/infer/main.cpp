@@ -18,7 +18,6 @@
 #include <algorithm>
 #include <vector>
 
-#include "myoflow/features/feature_set.hpp"
 #include "myoflow/infer/decision.hpp"
 #include "myoflow/infer/model_worker.hpp"
 #include "myoflow/model/classifier.hpp"
@@ -57,7 +56,7 @@ void run(Node& node) {
                           p.flag("allow_untrusted_model") ? model::Trust::any : model::Trust::checked);
   std::unique_ptr<model::Classifier> current = model::make_classifier(file);
   std::uint64_t version = file.meta.model_version;
-  const std::uint32_t set_id = features::feature_set_id(file.meta.feature_set);
+  const std::uint32_t set_id = msg::feature_set_id(file.meta.feature_set);
   const std::size_t n_classes = current->n_classes();
   if (n_classes > msg::max_classes)
     throw Error(Exit::config, "{}: {} classes; a Prediction holds {}", p.str("model_file"), n_classes, msg::max_classes);

@@ -18,13 +18,13 @@
 
 #include <fmt/ranges.h>
 
-#include "myoflow/features/feature_set.hpp"
 #include "myoflow/runtime/clock.hpp"
-#include "myoflow/runtime/npy.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "myoflow/sink/accuracy_report.hpp"
+#include "myoflow/sink/dumps.hpp"
 #include "myoflow/sink/latency_report.hpp"
 #include "myoflow/sink/trace_recorder.hpp"
 
@@ -62,97 +62,6 @@ template <class T> std::uint64_t samples_of(const T& m) {
   return 0;
 }
 
-// What a FeatureFrame sink keeps when asked to dump: the same files as `myoflow extract`.
-class FrameDump {
- public:
-  FrameDump(std::string dir, const std::string& sets) : dir_(std::move(dir)) {
-    std::size_t start = 0;
-    while (start < sets.size()) {
-      const auto end = std::min(sets.find(',', start), sets.size());
-      if (end > start) names_.push_back(sets.substr(start, end - start));
-      start = end + 1;
-    }
-    if (names_.empty()) throw Error(Exit::usage, "dump= needs sets= naming the feature sets to expect");
-    values_.resize(names_.size());
-    shapes_.resize(names_.size());
-  }
-  void add(const msg::FeatureFrame& f) {
-    if (f.n_values == 0) return;  // the end-of-stream marker
-    for (std::size_t i = 0; i < names_.size(); ++i) {
-      if (f.feature_set != features::feature_set_id(names_[i])) continue;
-      // Every frame of a set must have the first one's shape (a stream that changed channel count
-      // mid-way does not): one .npy holds one shape. Others are left out, counted and logged.
-      const std::vector<std::size_t> shape(f.dims, f.dims + std::min(f.n_dims, 3u));
-      std::size_t size = 1;
-      for (auto d : shape) size *= d;
-      if (size != f.n_values || f.n_values > msg::max_feature_values ||
-          (!values_[i].empty() && shape != shapes_[i])) {
-        if (misshapen_++ == 0)
-          log::error("window {} of set {}: {} values of shape ({}), the dump holds shape ({}); such frames are left "
-                     "out of the dump and counted", f.window_index, names_[i], f.n_values, fmt::join(shape, ", "),
-                     fmt::join(shapes_[i], ", "));
-        return;
-      }
-      shapes_[i] = shape;
-      values_[i].insert(values_[i].end(), f.values, f.values + f.n_values);
-      if (i == 0) {
-        labels_.push_back(f.hdr.label);
-        windows_.insert(windows_.end(), {static_cast<std::int32_t>(f.hdr.session_id), static_cast<std::int32_t>(f.hdr.recording_id),
-                                         static_cast<std::int32_t>(f.recording_window), static_cast<std::int32_t>(f.first_sample)});
-      }
-      return;
-    }
-    ++unknown_;
-  }
-  void write() const {
-    std::filesystem::create_directories(dir_);
-    for (std::size_t i = 0; i < names_.size(); ++i) {
-      // Rows of this set as kept: a set whose frames were lost or left out has fewer than labels.npy.
-      std::size_t per_row = 1;
-      for (auto d : shapes_[i]) per_row *= d;
-      std::vector<std::size_t> dims = {per_row == 0 ? 0 : values_[i].size() / per_row};
-      if (dims[0] != labels_.size())
-        log::warn("{}: {} windows of set {}, {} in labels.npy: frames of this set were lost or left out", dir_, dims[0],
-                  names_[i], labels_.size());
-      dims.insert(dims.end(), shapes_[i].begin(), shapes_[i].end());
-      runtime::write_npy(dir_ + "/" + names_[i] + ".npy", dims, values_[i].data());
-    }
-    runtime::write_npy(dir_ + "/labels.npy", {labels_.size()}, labels_.data());
-    runtime::write_npy(dir_ + "/windows.npy", {labels_.size(), 4}, windows_.data());
-    log::info("dumped {} windows to {} ({} frames of other sets ignored, {} of another shape left out)", labels_.size(),
-              dir_, unknown_, misshapen_);
-  }
-
- private:
-  std::string dir_;
-  std::vector<std::string> names_;
-  std::vector<std::vector<float>> values_;
-  std::vector<std::vector<std::size_t>> shapes_;
-  std::vector<std::int32_t> labels_, windows_;
-  std::uint64_t unknown_ = 0, misshapen_ = 0;
-};
-
-// What a Prediction sink keeps when asked to dump: one int32 row per window, so that two sinks of
-// the same windows (a served and a static model) can be compared window by window afterwards.
-class PredictionDump {
- public:
-  explicit PredictionDump(std::string dir) : dir_(std::move(dir)) {}
-  void add(const msg::Prediction& p) {
-    if (p.n_classes == 0) return;  // the end-of-stream marker
-    rows_.insert(rows_.end(), {static_cast<std::int32_t>(p.hdr.session_id), static_cast<std::int32_t>(p.window_index),
-                               static_cast<std::int32_t>(p.model_version), p.hdr.label, p.gesture});
-  }
-  void write() const {
-    std::filesystem::create_directories(dir_);
-    runtime::write_npy(dir_ + "/predictions.npy", {rows_.size() / 5, 5}, rows_.data());
-    log::info("dumped {} predictions to {}/predictions.npy", rows_.size() / 5, dir_);
-  }
-
- private:
-  std::string dir_;
-  std::vector<std::int32_t> rows_;
-};
-
 template <msg::Topic T> void run_typed(Node& node) {
   const Params& p = node.params();
   auto in = node.subscriber<T>("in");
@@ -170,10 +79,10 @@ template <msg::Topic T> void run_typed(Node& node) {
   sink::LatencyReport report;
   std::optional<sink::TraceRecorder> recorder;  // records=: every trace, for myoflow bench latency
   if (!p.str("records").empty()) recorder.emplace(p.str("records"));
-  using Dump = std::conditional_t<std::is_same_v<T, msg::Prediction>, PredictionDump, FrameDump>;
+  using Dump = std::conditional_t<std::is_same_v<T, msg::Prediction>, sink::PredictionDump, sink::FrameDump>;
   std::optional<Dump> dump;
   if (!p.str("dump").empty()) {
-    if constexpr (std::is_same_v<T, msg::FeatureFrame>) dump.emplace(p.str("dump"), p.str("sets"));
+    if constexpr (std::is_same_v<T, msg::FeatureFrame>) dump.emplace(p.str("dump"), runtime::split_list(p.str("sets")));
     else if constexpr (std::is_same_v<T, msg::Prediction>) dump.emplace(p.str("dump"));
     else throw Error(Exit::usage, "dump= is for type=FeatureFrame or type=Prediction");
   }

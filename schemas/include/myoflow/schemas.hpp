@@ -5,6 +5,7 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
 #include <type_traits>
 
 #include "bench_payload.h"
@@ -44,6 +45,18 @@ inline constexpr std::uint32_t max_classes = myoflow_msg_MAX_CLASSES;
 inline bool is_end_of_stream(const Header& h) noexcept { return (h.flags & flag_end_of_stream) != 0; }
 inline void mark_end_of_stream(Header& h) noexcept { h.flags |= flag_end_of_stream; }
 inline void clear_end_of_stream(Header& h) noexcept { h.flags &= ~flag_end_of_stream; }
+
+/// The wire id of a feature-set name, as FeatureFrame::feature_set carries it: FNV-1a of the
+/// name, 32 bits, stable across builds and hosts. A reader of frames needs only this, not the
+/// feature library.
+constexpr std::uint32_t feature_set_id(std::string_view name) noexcept {
+  std::uint32_t h = 2166136261u;
+  for (char c : name) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 16777619u;
+  }
+  return h;
+}
 
 /// Name (as it appears in graph files and iceoryx service strings) and DDS descriptor of a type.
 template <class T> struct TypeTraits;

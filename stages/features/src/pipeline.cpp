@@ -1,5 +1,7 @@
 #include "myoflow/features/pipeline.hpp"
 
+#include "myoflow/runtime/text.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -26,16 +28,7 @@ FilterMode parse_filter_mode(std::string_view nick) {
   throw Error(Exit::usage, "filter mode '{}' is not one of none, reference", nick);
 }
 
-std::vector<std::string> split_list(std::string_view text, char sep) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t end = std::min(text.find(sep, start), text.size());
-    if (end > start) out.emplace_back(text.substr(start, end - start));
-    start = end + 1;
-  }
-  return out;
-}
+std::vector<std::string> split_list(std::string_view text, char sep) { return runtime::split_list(text, sep); }
 
 bool fits_float32(const double* values, std::size_t n) noexcept {
   constexpr double max = static_cast<double>(std::numeric_limits<float>::max());

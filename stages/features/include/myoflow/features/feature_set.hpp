@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <string>
 
+#include "myoflow/schemas.hpp"
+
 namespace myoflow::features {
 
 /// Up to 3 dimensions, row-major; e.g. {4, 10, 24} for the spectrogram, {385} for TSD.
@@ -50,14 +52,7 @@ class FeatureSet {
   virtual std::uint32_t compute(const WindowView& window, double* out) noexcept = 0;
 };
 
-/// Stable 32-bit id of a feature-set name (FNV-1a), as FeatureFrame::feature_set carries it.
-constexpr std::uint32_t feature_set_id(std::string_view name) noexcept {
-  std::uint32_t h = 2166136261u;
-  for (char c : name) {
-    h ^= static_cast<std::uint8_t>(c);
-    h *= 16777619u;
-  }
-  return h;
-}
+/// The wire id of a feature-set name (schemas.hpp), as FeatureFrame::feature_set carries it.
+using msg::feature_set_id;
 
 }  // namespace myoflow::features
