@@ -97,7 +97,7 @@ TEST_CASE("a row of another class count or not a softmax is refused and the sequ
   CHECK(r.sequences() == 1);
 }
 
-TEST_CASE("per recording, a new recording id starts a sequence; the dump holds every finished one") {
+TEST_CASE("per recording, a new recording id starts a sequence, and the dump holds every finished one") {
   OnlineRelabelConfig cfg;
   cfg.by_recording = true;
   cfg.keep_dump = true;
