@@ -70,9 +70,10 @@ void OnlineRelabeller::close_sequence(std::vector<Span>& out) {
   sum.recording = recording_;
   sum.windows = windows_.size();
   sum.kept = static_cast<std::size_t>(std::count_if(labels_.begin(), labels_.end(), [](std::int32_t l) { return l >= 0; }));
-  sum.delay_p50 = runtime::nearest_rank_unsorted(first_delay_, 0.5);
-  sum.delay_p99 = runtime::nearest_rank_unsorted(first_delay_, 0.99);
-  sum.delay_max = runtime::nearest_rank_unsorted(first_delay_, 1.0);
+  std::sort(first_delay_.begin(), first_delay_.end());  // once, for the three quantiles
+  sum.delay_p50 = runtime::nearest_rank(first_delay_, 0.5);
+  sum.delay_p99 = runtime::nearest_rank(first_delay_, 0.99);
+  sum.delay_max = runtime::nearest_rank(first_delay_, 1.0);
   finished_.push_back(sum);
   if (cfg_.keep_dump) {
     dump_online_.insert(dump_online_.end(), labels_.begin(), labels_.end());

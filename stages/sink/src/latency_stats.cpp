@@ -10,19 +10,15 @@
 
 namespace myoflow::sink {
 
-std::int64_t nearest_rank(const std::vector<std::int64_t>& sorted, double q) noexcept {
-  return runtime::nearest_rank(sorted, q);
-}
-
 Quantiles quantiles(const std::vector<std::int64_t>& sorted) noexcept {
   Quantiles q;
   q.count = sorted.size();
   if (sorted.empty()) return q;
   q.min = sorted.front();
-  q.p50 = nearest_rank(sorted, 0.5);
-  q.p90 = nearest_rank(sorted, 0.9);
-  q.p99 = nearest_rank(sorted, 0.99);
-  q.p999 = nearest_rank(sorted, 0.999);
+  q.p50 = runtime::nearest_rank(sorted, 0.5);
+  q.p90 = runtime::nearest_rank(sorted, 0.9);
+  q.p99 = runtime::nearest_rank(sorted, 0.99);
+  q.p999 = runtime::nearest_rank(sorted, 0.999);
   q.max = sorted.back();
   long double sum = 0;
   for (const auto v : sorted) sum += static_cast<long double>(v);

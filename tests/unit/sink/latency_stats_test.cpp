@@ -1,4 +1,5 @@
 #include "myoflow/sink/latency_stats.hpp"
+#include "myoflow/runtime/quantile.hpp"
 
 #include <doctest/doctest.h>
 
@@ -35,12 +36,12 @@ TEST_CASE("nearest-rank quantiles of 1..1000 are measured values: p50 500, p99 9
   CHECK(q.p999 == 999);
   CHECK(q.max == 1000);
   CHECK(q.mean == doctest::Approx(500.5));
-  CHECK(sink::nearest_rank({}, 0.5) == 0);
-  CHECK(sink::nearest_rank({7, 9}, 0.5) == 7);
-  CHECK(sink::nearest_rank({7, 9}, 0.51) == 9);
+  CHECK(runtime::nearest_rank(std::vector<std::int64_t>{}, 0.5) == 0);
+  CHECK(runtime::nearest_rank(std::vector<std::int64_t>{7, 9}, 0.5) == 7);
+  CHECK(runtime::nearest_rank(std::vector<std::int64_t>{7, 9}, 0.51) == 9);
   std::vector<std::int64_t> hundred(100);
   std::iota(hundred.begin(), hundred.end(), 1);
-  CHECK(sink::nearest_rank(hundred, 0.999) == 100);  // fewer than 1000 values: p99.9 is the max
+  CHECK(runtime::nearest_rank(hundred, 0.999) == 100);  // fewer than 1000 values: p99.9 is the max
 }
 
 TEST_CASE("a run is cut into compute and hop series whose per-message sums equal end to end") {

@@ -23,14 +23,12 @@
 
 namespace myoflow::sink {
 
-/// The nearest-rank q-quantile of sorted values (runtime/quantile.hpp).
-std::int64_t nearest_rank(const std::vector<std::int64_t>& sorted, double q) noexcept;
-
 struct Quantiles {
   std::size_t count = 0;
   std::int64_t min = 0, p50 = 0, p90 = 0, p99 = 0, p999 = 0, max = 0;
   double mean = 0;
 };
+/// Count, min, nearest-rank p50..p99.9 (runtime/quantile.hpp), max and mean of sorted values.
 Quantiles quantiles(const std::vector<std::int64_t>& sorted) noexcept;
 
 struct LatencySeries {
