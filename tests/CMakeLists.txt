@@ -109,3 +109,19 @@ endif()
 # stages); they must stay what the stages say of themselves.
 add_test(NAME "lint: tests/fuzz/stages holds what every stage's --describe prints"
          COMMAND sh -c "for s in ingest filter features infer relabel adapt relay sink; do $<TARGET_FILE_DIR:myoflow>/myoflow-$s --describe | cmp -s - ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/stages/$s.txt || { echo \"tests/fuzz/stages/$s.txt is stale: regenerate it with myoflow-$s --describe\"; exit 1; }; done")
+
+# The web monitor in a real browser (tests/browser/monitor_test.mjs): Debian's chromium driven by
+# puppeteer-core (npm, installed into tests/browser by deploy/install-deps.sh), in private
+# namespaces like the integration tests. Leaves monitor.png, the page's screenshot, in
+# <build>/tests/browser.
+find_program(MYOFLOW_NODE node)
+find_program(MYOFLOW_CHROMIUM chromium)
+if(NOT MYOFLOW_NODE OR NOT MYOFLOW_CHROMIUM OR NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/puppeteer-core)
+  message(FATAL_ERROR "the browser test needs node, chromium and tests/browser/node_modules/puppeteer-core: run "
+                      "deploy/install-deps.sh, then cmake again (or -DMYOFLOW_BUILD_TESTS=OFF)")
+endif()
+add_test(NAME "browser: myoflow demo --web shows the graph, live numbers, predictions and the loop, and guards its action"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh ${MYOFLOW_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/monitor_test.mjs
+                 $<TARGET_FILE:myoflow> ${MYOFLOW_CHROMIUM} ${CMAKE_CURRENT_BINARY_DIR}/browser)
+set_tests_properties("browser: myoflow demo --web shows the graph, live numbers, predictions and the loop, and guards its action"
+                     PROPERTIES TIMEOUT 420)

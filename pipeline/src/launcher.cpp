@@ -12,6 +12,7 @@
 #include <sstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <set>
 #include <thread>
 #include <ctime>
@@ -19,6 +20,7 @@
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/preflight.hpp"
 #include "myoflow/pipeline/status.hpp"
+#include "myoflow/pipeline/web_monitor.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -276,14 +278,25 @@ int launch(const Graph& given, const LaunchOptions& o) {
   bool dds_stats = false;  // a node without iceoryx publishes its StageStats over DDS
   for (const Node* n : local)
     if (const Param* p = n->param("iox"); p != nullptr && (p->value == "false" || p->value == "0")) dds_stats = true;
+  std::unique_ptr<WebMonitor> web;
+  if (!o.web.empty()) {
+    WebOptions wo = parse_web_address(o.web);
+    wo.token = o.web_token;
+    web = std::make_unique<WebMonitor>(g, checked, local, log_dir, wo);
+    log::info("web monitor: {}#token={} (the page is read-only; its \"adapt now\" needs the token: Authorization: "
+              "Bearer {})", web->url(), web->token(), web->token());
+  }
+  const std::vector<WatchedTopic> watched = web ? web->watched() : std::vector<WatchedTopic>{};
   StatusMonitor monitor;
-  if (!o.quiet) {
+  auto start_monitor = [&] {
+    if (o.quiet && !web) return;
     try {
-      monitor = StatusMonitor::start(g.dds_domain, dds_stats);
+      monitor = StatusMonitor::start(g.dds_domain, dds_stats, "stats", watched);
     } catch (const Error& e) {
       log::warn("no live view: {}", e.what());
     }
-  }
+  };
+  start_monitor();
   std::vector<Running> nodes;
   std::uint16_t next_id = 1;
   for (const Node* n : start_order(g, checked)) {  // stage ids are unique across all hosts of the graph
@@ -354,13 +367,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     roudi = runtime::Roudi::start(pre.pools, log_dir, 10, g.shm_group);
     roudi_pid = roudi.pid();
     log::info("started a new RouDi (pid {}, log {})", roudi_pid, roudi.log_path());
-    if (!o.quiet) {
-      try {
-        monitor = StatusMonitor::start(g.dds_domain, dds_stats);
-      } catch (const Error& e) {
-        log::warn("no live view: {}", e.what());
-      }
-    }
+    start_monitor();
     for (auto& r : nodes)
       if (!r.done) {
         ++r.restarts;
@@ -380,6 +387,11 @@ int launch(const Graph& given, const LaunchOptions& o) {
         it->done = true;
         set_exit(*it);
       }
+  };
+
+  auto take = [&](const Polled& polled) {
+    for (const auto& st : polled.stats) board.update(st);
+    if (web) web->update(polled, board);
   };
 
   int worst = 0;
@@ -404,7 +416,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
         stop_all("the required nodes ended and the optional ones did not within optional_grace_s");
         break;
       }
-      for (const auto& st : monitor.poll()) board.update(st);
+      take(monitor.poll());
       view.tick();
       if (g_signal != 0) {
         stop_all(g_signal == SIGINT ? "SIGINT" : "SIGTERM");
@@ -462,8 +474,12 @@ int launch(const Graph& given, const LaunchOptions& o) {
     monitor.stop();
     throw;
   }
-  for (const auto& st : monitor.poll()) board.update(st);
+  take(monitor.poll());
   monitor.stop();  // before RouDi: it would SIGTERM the monitor, and wait for it
+  if (web) {
+    web->update({}, board);  // the final state, then no more streams
+    web->stop();
+  }
   view.draw();     // the final state of every node
   for (const auto& r : nodes)
     if (r.exit_code && *r.exit_code != 0 && r.node->required && g_signal == 0) worst = std::max(worst, *r.exit_code);

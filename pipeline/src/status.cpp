@@ -22,7 +22,24 @@
 namespace myoflow::pipeline {
 namespace {
 
-static_assert(sizeof(msg::StageStats) <= PIPE_BUF, "a StageStats must cross the pipe in one atomic write");
+// Each sample crosses the pipe as one frame, a Frame then the sample, in one atomic write.
+struct Frame {
+  std::uint32_t kind;   // 1 StageStats, 2 Prediction, 3 LoopEvent
+  std::uint32_t topic;  // Prediction: index into the watched topics
+};
+constexpr std::uint32_t frame_stats = 1, frame_prediction = 2, frame_event = 3;
+static_assert(sizeof(Frame) + sizeof(msg::StageStats) <= PIPE_BUF && sizeof(Frame) + sizeof(msg::LoopEvent) <= PIPE_BUF &&
+                  sizeof(Frame) + sizeof(msg::Prediction) <= PIPE_BUF,
+              "a sample must cross the pipe in one atomic write");
+
+std::size_t frame_size(std::uint32_t kind) {
+  switch (kind) {
+    case frame_stats: return sizeof(msg::StageStats);
+    case frame_prediction: return sizeof(msg::Prediction);
+    case frame_event: return sizeof(msg::LoopEvent);
+    default: return 0;
+  }
+}
 
 std::string us(std::int64_t ns) {
   if (ns <= 0) return "-";
@@ -58,8 +75,18 @@ std::string name_of(const char* p, std::size_t n) { return std::string(p, strnle
 std::atomic<int> g_monitor_stop{0};
 void on_monitor_signal(int) { g_monitor_stop = 1; }
 
+// One sample of T into the pipe as a frame; false once the pipe is gone.
+template <class T> bool send(int fd, std::uint32_t kind, std::uint32_t topic, const T& sample) {
+  char buf[sizeof(Frame) + sizeof(T)];
+  const Frame f{kind, topic};
+  std::memcpy(buf, &f, sizeof f);
+  std::memcpy(buf + sizeof f, &sample, sizeof sample);
+  return ::write(fd, buf, sizeof buf) == static_cast<ssize_t>(sizeof buf);
+}
+
 // The child: subscribe, forward, until SIGTERM, a closed pipe or the launcher's death.
-[[noreturn]] void monitor_main(int fd, pid_t parent, std::uint32_t dds_domain, bool dds_too, const std::string& topic) {
+[[noreturn]] void monitor_main(int fd, pid_t parent, std::uint32_t dds_domain, bool dds_too, const std::string& topic,
+                               const std::vector<WatchedTopic>& watched) {
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() != parent) std::_Exit(0);
   std::signal(SIGPIPE, SIG_IGN);
@@ -73,22 +100,39 @@ void on_monitor_signal(int) { g_monitor_stop = 1; }
     c.topic = topic;
     c.depth = 64;
     c.history = 1;  // each node's latest, including nodes that started before us
-    auto iox = t.subscriber<msg::StageStats>(c);
-    std::optional<runtime::Subscriber<msg::StageStats>> dds;
+    std::vector<runtime::Subscriber<msg::StageStats>> stats;
+    stats.push_back(t.subscriber<msg::StageStats>(c));
     if (dds_too) {
       c.backend = runtime::Backend::dds;
-      dds.emplace(t.subscriber<msg::StageStats>(c));
+      stats.push_back(t.subscriber<msg::StageStats>(c));
     }
-    auto forward = [&](runtime::Subscriber<msg::StageStats>& sub) {
-      while (auto s = sub.take()) {
-        const msg::StageStats copy = *s;
-        if (::write(fd, &copy, sizeof copy) != static_cast<ssize_t>(sizeof copy)) return false;
-      }
+    std::vector<std::pair<std::uint32_t, runtime::Subscriber<msg::Prediction>>> predictions;
+    std::vector<runtime::Subscriber<msg::LoopEvent>> events;
+    for (std::size_t i = 0; i < watched.size(); ++i) {
+      runtime::PortConfig w;
+      w.topic = watched[i].topic;
+      w.backend = runtime::parse_backend(watched[i].transport);
+      w.depth = 64;
+      if (watched[i].type == "Prediction")
+        predictions.emplace_back(static_cast<std::uint32_t>(i), t.subscriber<msg::Prediction>(w));
+      else if (watched[i].type == "LoopEvent")
+        events.push_back(t.subscriber<msg::LoopEvent>(w));
+    }
+    auto forward = [&] {
+      for (auto& sub : stats)
+        while (auto s = sub.take())
+          if (!send(fd, frame_stats, 0, *s)) return false;
+      for (auto& [i, sub] : predictions)
+        while (auto s = sub.take())
+          if (!send(fd, frame_prediction, i, *s)) return false;
+      for (auto& sub : events)
+        while (auto s = sub.take())
+          if (!send(fd, frame_event, 0, *s)) return false;
       return true;
     };
     while (g_monitor_stop == 0) {
       t.wait(200'000'000);
-      if (!forward(iox) || (dds && !forward(*dds))) break;
+      if (!forward()) break;
     }
   } catch (const std::exception& e) {
     log::warn("no live view: {}", e.what());
@@ -213,7 +257,8 @@ std::string StatusBoard::json_line(const std::string& graph, const NodeStatus& n
 
 // ---- StatusMonitor ------------------------------------------------------------------------------
 
-StatusMonitor StatusMonitor::start(std::uint32_t dds_domain, bool dds_too, const std::string& stats_topic) {
+StatusMonitor StatusMonitor::start(std::uint32_t dds_domain, bool dds_too, const std::string& stats_topic,
+                                   const std::vector<WatchedTopic>& watched) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) throw Error(Exit::software, "pipe: {}", std::strerror(errno));
   const pid_t parent = getpid();
@@ -227,7 +272,7 @@ StatusMonitor StatusMonitor::start(std::uint32_t dds_domain, bool dds_too, const
   }
   if (pid == 0) {
     ::close(fds[0]);
-    monitor_main(fds[1], parent, dds_domain, dds_too, stats_topic);
+    monitor_main(fds[1], parent, dds_domain, dds_too, stats_topic, watched);
   }
   ::close(fds[1]);
   fcntl(fds[0], F_SETFL, fcntl(fds[0], F_GETFL) | O_NONBLOCK);
@@ -250,21 +295,38 @@ StatusMonitor& StatusMonitor::operator=(StatusMonitor&& o) noexcept {
   return *this;
 }
 
-std::vector<msg::StageStats> StatusMonitor::poll() {
-  std::vector<msg::StageStats> out;
+Polled StatusMonitor::poll() {
+  Polled out;
   if (fd_ < 0) return out;
-  char buf[16 * sizeof(msg::StageStats)];
+  char buf[4 * PIPE_BUF];
   for (;;) {
     const ssize_t n = ::read(fd_, buf, sizeof buf);
     if (n <= 0) break;  // EAGAIN: nothing more now; 0: the monitor ended
     carry_.append(buf, static_cast<std::size_t>(n));
   }
-  while (carry_.size() >= sizeof(msg::StageStats)) {
-    msg::StageStats s;
-    std::memcpy(&s, carry_.data(), sizeof s);
-    out.push_back(s);
-    carry_.erase(0, sizeof s);
+  std::size_t at = 0;
+  while (carry_.size() - at >= sizeof(Frame)) {
+    Frame f;
+    std::memcpy(&f, carry_.data() + at, sizeof f);
+    const std::size_t n = frame_size(f.kind);
+    if (n == 0) {  // cannot happen with our own child; do not read garbage on
+      carry_.clear();
+      return out;
+    }
+    if (carry_.size() - at < sizeof f + n) break;
+    const char* p = carry_.data() + at + sizeof f;
+    if (f.kind == frame_stats) {
+      std::memcpy(&out.stats.emplace_back(), p, n);
+    } else if (f.kind == frame_prediction) {
+      auto& [topic, sample] = out.predictions.emplace_back();
+      topic = f.topic;
+      std::memcpy(&sample, p, n);
+    } else {
+      std::memcpy(&out.events.emplace_back(), p, n);
+    }
+    at += sizeof f + n;
   }
+  carry_.erase(0, at);
   return out;
 }
 

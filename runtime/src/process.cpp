@@ -53,6 +53,9 @@ ChildProcess ChildProcess::spawn(const std::vector<std::string>& argv, const Opt
   const int flags = O_WRONLY | O_CREAT | O_APPEND | (opts.append ? 0 : O_TRUNC);
   if (!opts.stdout_path.empty()) posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, opts.stdout_path.c_str(), flags, 0644);
   if (!opts.stderr_path.empty()) posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, opts.stderr_path.c_str(), flags, 0644);
+  // Nothing else crosses: a descriptor the parent opened without O_CLOEXEC (a library's socket,
+  // the web monitor's connections) would otherwise live on in every node.
+  posix_spawn_file_actions_addclosefrom_np(&fa, opts.ready_pipe ? 4 : 3);
   // The child must not inherit a blocked signal mask (our nodes block SIGINT/SIGTERM in every thread).
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "myoflow/adapt/online_loop.hpp"
@@ -36,7 +37,9 @@ std::vector<ParamSpec> specs() {
   auto pr = port_params("predictions", "predictions", "input topic of the served Predictions", "in", "Prediction");
   auto lb = port_params("labels", "labels", "input topic of LabelSpans (online pseudo-labels)", "in", "LabelSpan");
   auto out = port_params("model", "model", "output topic of accepted ModelUpdates", "out", "ModelUpdate");
-  for (auto* v : {&pr, &lb, &out}) s.insert(s.end(), v->begin(), v->end());
+  auto ev = port_params("events", "events", "output topic of LoopEvents (each step of the loop, for the web monitor); "
+                        "empty: none", "out", "LoopEvent");
+  for (auto* v : {&pr, &lb, &out, &ev}) s.insert(s.end(), v->begin(), v->end());
   s.insert(s.end(), {
       {"source", "", "labelled source data: a folder written by myoflow extract (<set>.npy, labels.npy, windows.npy)", true},
       {"model_file", "", "the model in service at the start (its optimiser state <model>.adam is used if there)", true},
@@ -140,6 +143,19 @@ void run(Node& node) {
   adapt::OnlineLoop loop(
       loop_config(p), [&](const std::vector<std::uint8_t>& bytes, std::uint64_t v) { return publish(node, model_out, bytes, v); },
       [&] { return model_out.has_subscribers(); });
+  std::optional<Publisher<msg::LoopEvent>> events_out;
+  if (!p.str("events").empty()) {
+    events_out.emplace(node.publisher<msg::LoopEvent>("events"));
+    loop.on_event([&](const msg::LoopEvent& e) {
+      if (auto m = events_out->loan()) {  // none free: the event is dropped, and counted by the port
+        *m = e;
+        const std::int64_t t = now_ns();
+        start_trace(m->hdr, 0, t, -1, node.stage_id(), t);
+        m->hdr.session_id = e.hdr.session_id;
+        std::move(m).publish();
+      }
+    });
+  }
   node.ready();
 
   using Input = adapt::OnlineLoop::Input;

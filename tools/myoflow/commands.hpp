@@ -28,6 +28,8 @@ struct DemoOptions {
   bool no_session_ids = false;     // ingest.session_ids=none: adapt must detect each new donning
   double timeout_s = 600;
   std::string work_dir;  // logs; "" = a fresh folder under /tmp
+  std::string web;       // the web monitor's ADDR:PORT; "" = none
+  std::string web_token;
 };
 int run_demo(const DemoOptions& o);
 /// The demo's calibration and graph in `dir`, without the comparison; print: the live view and

@@ -274,6 +274,8 @@ int run_live_graph(const DemoOptions& o, const std::string& dir, bool print) {
   lo.work_dir = dir;
   lo.timeout_s = o.timeout_s;
   lo.quiet = !print || isatty(STDOUT_FILENO) == 0;  // the live view on a terminal; in a log, only the summary
+  lo.web = o.web;
+  lo.web_token = o.web_token;
   const int code = pipeline::launch(g, lo);
   if (print) print_node_outputs(g, dir);
   return code;

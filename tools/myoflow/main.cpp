@@ -10,6 +10,7 @@
 #include "myoflow/adapt/registry.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
+#include "myoflow/pipeline/web_monitor.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/features/pipeline.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -18,6 +19,10 @@
 #include "myoflow/schemas.hpp"
 
 using namespace myoflow;
+
+namespace {
+constexpr const char* default_web = "127.0.0.1:8765";  // --web without a value
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"myoflow: real-time sEMG gesture recognition that recalibrates itself across days"};
@@ -50,6 +55,10 @@ int main(int argc, char** argv) {
   demo_cmd->add_flag("--no-session-ids", demo.no_session_ids,
                      "the stream names no session (every block session 0): adapt detects each new donning itself");
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
+  auto* demo_web = demo_cmd->add_option("--web", demo.web, "serve the web monitor on ADDR:PORT while the graph runs "
+                                                          "(default 127.0.0.1:8765; 0 as the port: any free one)")
+                       ->expected(0, 1);
+  demo_cmd->add_option("--web-token", demo.web_token, "the web monitor's action token (default: a fresh random one)");
 
   auto* roudi_cmd = app.add_subcommand("roudi-config", "print the RouDi TOML with pools sized from the schemas");
   std::string roudi_group;
@@ -284,6 +293,8 @@ int main(int argc, char** argv) {
   auto* graph_dot = graph->add_subcommand("dot", "the graph in Graphviz dot on stdout");
   graph_dot->add_option("file", graph_file, "graph file (YAML)")->required();
   graph_dot->add_option("overrides", graph_overrides, "node.key=value overrides");
+  const std::string web_help = "serve the web monitor on ADDR:PORT (default " + std::string(default_web) +
+                               "; 0 as the port: any free one); put it after the graph file";
   pipeline::LaunchOptions lo;
   auto* launch = app.add_subcommand("launch", "check a graph, start RouDi and every node, supervise, stop cleanly");
   launch->add_option("file", graph_file, "graph file (YAML)")->required();
@@ -296,6 +307,19 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   launch->add_option("--host", lo.host, "multi-host graph: which of its settings.hosts this is (default: the hostname)");
   launch->add_flag("--preflight", lo.preflight_only, "check the graph and the machine (pools, /dev/shm, DDS), start nothing");
+  auto* launch_web = launch->add_option("--web", lo.web, web_help)->expected(0, 1);
+  launch->add_option("--web-token", lo.web_token, "the web monitor's action token (default: a fresh random one, printed)");
+
+  pipeline::AttachOptions ao;
+  auto* monitor_cmd = app.add_subcommand("monitor", "the web monitor for a graph already running on this host "
+                                                    "(docs/operating.md, The web monitor)");
+  monitor_cmd->add_option("file", graph_file, "the graph file it was launched from (YAML)")->required();
+  monitor_cmd->add_option("overrides", graph_overrides, "the node.key=value overrides it was launched with");
+  monitor_cmd->add_option("--web", ao.web, "ADDR:PORT to serve on")->capture_default_str();
+  monitor_cmd->add_option("--web-token", ao.web_token, "the action token (default: a fresh random one, printed)");
+  monitor_cmd->add_option("--logs", ao.log_dir, "where the nodes' <node>.log are (default: the graph's settings.log_dir)");
+  monitor_cmd->add_option("--host", ao.host, "multi-host graph: which of its settings.hosts this is (default: the hostname)");
+  monitor_cmd->add_option("--timeout", ao.timeout_s, "end after this many seconds (0: at Ctrl-C)")->capture_default_str();
 
   auto* record_cmd = app.add_subcommand("record", "recordings of myoflow-record: show one, export it (docs/record.md)");
   record_cmd->require_subcommand(1);
@@ -313,7 +337,10 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (demo_cmd->parsed()) return tool::run_demo(demo);
+    if (demo_cmd->parsed()) {
+      if (demo_web->count() > 0 && demo.web.empty()) demo.web = default_web;
+      return tool::run_demo(demo);
+    }
     if (roudi_cmd->parsed()) {
       fmt::print("{}", runtime::render_roudi_toml(runtime::default_mempools(), roudi_group));
       return 0;
@@ -361,11 +388,16 @@ int main(int argc, char** argv) {
     }
     if (relabel_cmd->parsed()) return tool::run_relabel(rl);
     if (model_publish->parsed()) return tool::run_model_publish(mp);
-    if (graph_check->parsed() || graph_dot->parsed() || launch->parsed()) {
+    if (graph_check->parsed() || graph_dot->parsed() || launch->parsed() || monitor_cmd->parsed()) {
       auto g = pipeline::load_graph(graph_file);
       pipeline::apply_overrides(g, graph_overrides);
       const std::string bin = runtime::executable_dir();
+      if (monitor_cmd->parsed()) {
+        ao.bin_dir = bin;
+        return pipeline::attach_web_monitor(g, ao);
+      }
       if (launch->parsed()) {
+        if (launch_web->count() > 0 && lo.web.empty()) lo.web = default_web;
         lo.work_dir = tool::make_work_dir(lo.work_dir, "myoflow-launch");
         lo.bin_dir = bin;
         const int code = pipeline::launch(g, lo);

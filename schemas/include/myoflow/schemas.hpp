@@ -12,6 +12,7 @@
 #include "feature_frame.h"
 #include "header.h"
 #include "label_span.h"
+#include "loop_event.h"
 #include "model_update.h"
 #include "prediction.h"
 #include "sample_block.h"
@@ -28,6 +29,7 @@ using LabelSpan = ::myoflow_msg_LabelSpan;
 using ModelUpdate = ::myoflow_msg_ModelUpdate;
 using StagePortStats = ::myoflow_msg_StagePortStats;
 using StageStats = ::myoflow_msg_StageStats;
+using LoopEvent = ::myoflow_msg_LoopEvent;
 using BenchPayload2k = ::myoflow_msg_BenchPayload2k;
 using BenchPayload64k = ::myoflow_msg_BenchPayload64k;
 using BenchPayload1m = ::myoflow_msg_BenchPayload1m;
@@ -71,6 +73,7 @@ MYOFLOW_TOPIC_TYPE(Prediction);
 MYOFLOW_TOPIC_TYPE(LabelSpan);
 MYOFLOW_TOPIC_TYPE(ModelUpdate);
 MYOFLOW_TOPIC_TYPE(StageStats);
+MYOFLOW_TOPIC_TYPE(LoopEvent);
 MYOFLOW_TOPIC_TYPE(BenchPayload2k);
 MYOFLOW_TOPIC_TYPE(BenchPayload64k);
 MYOFLOW_TOPIC_TYPE(BenchPayload1m);
@@ -89,6 +92,7 @@ template <class F> constexpr void for_each_topic_type(F&& f) {
   f.template operator()<LabelSpan>();
   f.template operator()<ModelUpdate>();
   f.template operator()<StageStats>();
+  f.template operator()<LoopEvent>();
   f.template operator()<BenchPayload2k>();
   f.template operator()<BenchPayload64k>();
   f.template operator()<BenchPayload1m>();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <optional>
 
@@ -39,6 +40,13 @@ Dataset load_source(const std::string& dir, const std::string& set, const std::v
   return d;
 }
 
+// n characters of text into a fixed, NUL-terminated field (cut to fit).
+template <std::size_t N> void put_text(char (&field)[N], std::string_view text) {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::memcpy(field, text.data(), n);
+  field[n] = '\0';
+}
+
 // A latency quantile in microseconds.
 double micros(const runtime::LatencyHistogram& h, double q) { return static_cast<double>(h.quantile(q)) / 1e3; }
 
@@ -48,6 +56,7 @@ struct OnlineLoop::State {
   OnlineLoopConfig cfg;
   Publish publish;
   std::function<bool()> has_subscribers;
+  Notify notify;
   ModelStore models;
   model::ModelFile calibration;
   std::vector<std::int32_t> classes;
@@ -55,7 +64,7 @@ struct OnlineLoop::State {
   std::size_t input_size = 0;
   double hop_s = 0.05;
   std::uint64_t first_rows = 0;  // windows of a new session before its first response
-  std::string trigger_file;      // the command policy's <store>/adapt.now
+  std::string trigger_file;      // <store>/adapt.now: adapt now (the command policy, the web monitor)
   std::unique_ptr<OnlineAdapter> adapter;
   std::optional<SessionTracker> tracker;
   OnlineSession session;
@@ -71,6 +80,7 @@ struct OnlineLoop::State {
   std::vector<std::string> outcomes;    // one line per adaptation, for the summary
   std::string job_what;                 // of the running job: what triggered it, on how many windows
   std::uint32_t job_session = 0;
+  std::uint64_t job_rows = 0;
   std::uint64_t first_responses = 0, adaptations_started = 0;
   bool job_first = false;
   bool adapted_serves = false;  // an adapted (not first-response) model of this session serves
@@ -91,6 +101,41 @@ struct OnlineLoop::State {
         store_full_logged = true;
       }
     }
+  }
+
+  /// A LoopEvent of `kind` for the current session, to notify (if set).
+  msg::LoopEvent event(std::uint32_t kind, std::uint64_t version, std::string_view text) const {
+    msg::LoopEvent e{};
+    e.hdr.schema_version = msg::schema_version;
+    e.hdr.session_id = session.id;
+    e.hdr.label = -1;
+    e.kind = kind;
+    e.version = version;
+    e.served_version = adapter->version();
+    e.windows = session.windows.size();
+    e.session_s = session_start_ns > 0 ? static_cast<double>(now_ns() - session_start_ns) / 1e9 : 0;
+    e.start_accuracy = e.served_accuracy = e.candidate_accuracy = e.agreement = -1;
+    put_text(e.text, text);
+    return e;
+  }
+  void tell(const msg::LoopEvent& e) const {
+    if (notify) notify(e);
+  }
+  void tell_result(std::uint32_t kind, const OnlineResult& r, std::string_view text) const {
+    msg::LoopEvent e = event(kind, r.failed ? adapter->version() + 1 : r.candidate.meta.model_version, text);
+    put_text(e.method, job_first ? "adabn" : cfg.online.method);
+    e.windows = job_rows;
+    e.seconds = r.seconds;
+    const GuardMeasures& m = r.measures;
+    if (!r.failed) {
+      e.start_accuracy = m.start_source_accuracy;
+      e.served_accuracy = m.current_source_accuracy;
+      e.candidate_accuracy = m.candidate_source_accuracy;
+      e.agreement = m.agreement;
+      e.served_classes = static_cast<std::uint32_t>(m.current_classes);
+      e.candidate_classes = static_cast<std::uint32_t>(m.candidate_classes);
+    }
+    tell(e);
   }
 
   bool start_job(const char* why, OnlineJob::Kind kind);
@@ -126,7 +171,12 @@ bool OnlineLoop::State::start_job(const char* why, OnlineJob::Kind kind) {
   job_what = fmt::format("session {}: {} on {} windows", session.id, why, job.rows);
   job_session = session.id;
   job_first = first;
+  job_rows = job.rows;
+  msg::LoopEvent e = event(myoflow_msg_LOOP_STARTED, job.version, job_what);
+  put_text(e.method, first ? "adabn" : cfg.online.method);
+  e.windows = job.rows;
   adapter->start(std::move(job));
+  tell(e);
   return true;
 }
 
@@ -136,6 +186,7 @@ void OnlineLoop::State::finish_job() {
     ++failed;
     log::error("adaptation failed after {:.1f} s: {}; v{} keeps serving", r.seconds, r.error, adapter->version());
     outcomes.push_back(fmt::format("{}: failed after {:.1f} s: {}", job_what, r.seconds, r.error));
+    tell_result(myoflow_msg_LOOP_FAILED, r, r.error);
     return;
   }
   const std::uint64_t v = r.candidate.meta.model_version;
@@ -145,6 +196,7 @@ void OnlineLoop::State::finish_job() {
     log::warn("guard rejected candidate v{} after {:.1f} s ({}): {}; kept as {}.myom, v{} keeps serving", v, r.seconds,
               r.summary, r.verdict.reason, base, adapter->version());
     outcomes.push_back(fmt::format("{}: v{} rejected after {:.1f} s: {}", job_what, v, r.seconds, r.verdict.reason));
+    tell_result(myoflow_msg_LOOP_REJECTED, r, r.verdict.reason);
     return;
   }
   const std::vector<std::uint8_t> bytes = model::serialize(r.candidate);
@@ -152,6 +204,7 @@ void OnlineLoop::State::finish_job() {
     ++rejected;
     log::error("candidate v{} is {} bytes; a ModelUpdate carries at most {}: not published", v, bytes.size(),
                sizeof(msg::ModelUpdate{}.payload));
+    tell_result(myoflow_msg_LOOP_FAILED, r, "the candidate does not fit a ModelUpdate");
     return;
   }
   const std::string path = models.save_accepted(r.candidate, r.optimizer);
@@ -161,8 +214,10 @@ void OnlineLoop::State::finish_job() {
   const bool subscribed = has_subscribers();
   if (!publish(bytes, v)) {
     log::error("no shared-memory chunk for ModelUpdate v{}; it is saved as {} and loads on the next start", v, path);
+    tell_result(myoflow_msg_LOOP_FAILED, r, "accepted, but no shared-memory chunk to publish it: it loads on the next start");
     return;
   }
+  tell_result(myoflow_msg_LOOP_PUBLISHED, r, r.verdict.reason);
   const double since = static_cast<double>(now_ns() - session_start_ns) / 1e9;
   log::info("published model v{} ({} bytes) after {:.1f} s, {:.1f} s after session {}'s first window ({}): {}{}", v,
             bytes.size(), r.seconds, since, job_session, r.summary, r.verdict.reason,
@@ -192,6 +247,7 @@ void OnlineLoop::State::new_session(std::uint32_t sid) {
     log::error("{}", e.what());
   }
   pending_replay.push_back(session.pseudo_labelled(classes.size()));
+  const std::uint32_t was = session.id;
   session.clear();
   adapted_serves = false;
   if (cfg.reset_on_session && !adapter->serves_calibration()) {
@@ -205,6 +261,10 @@ void OnlineLoop::State::new_session(std::uint32_t sid) {
     outcomes.push_back(fmt::format("session {}: new session: the calibration model serves again as v{}", sid,
                                    m.meta.model_version));
   }
+  msg::LoopEvent e = event(myoflow_msg_LOOP_SESSION, adapter->version(), fmt::format("new session {} (was {})", sid, was));
+  e.hdr.session_id = sid;
+  e.session_s = 0;
+  tell(e);
   if (tracker->donning() == 0) numbering.restart();  // a new session id numbers its windows afresh
 }
 
@@ -402,6 +462,8 @@ OnlineLoop::Input OnlineLoop::span(const msg::LabelSpan& l) {
   return Input::taken;
 }
 
+void OnlineLoop::on_event(Notify notify) { s_->notify = std::move(notify); }
+
 void OnlineLoop::step() {
   State& s = *s_;
   if (s.store && now_ns() >= s.next_sync) {
@@ -419,7 +481,9 @@ void OnlineLoop::step() {
   } else if (s.cfg.policy.due(rows, s.session.adapted_at, s.hop_s) && (s.first_rows == 0 || s.session.first_response_at > 0)) {
     s.start_job("every", OnlineJob::Kind::adaptation);
   }
-  if (s.cfg.policy.kind == Policy::Kind::command && fs::exists(s.trigger_file)) {
+  // adapt.now is the operator's request (the command policy's only trigger; an extra one under
+  // the others): the web monitor's "adapt now" writes it.
+  if (fs::exists(s.trigger_file)) {
     std::error_code ec;
     fs::remove(s.trigger_file, ec);
     if (!s.start_job("command", OnlineJob::Kind::adaptation))

@@ -12,7 +12,8 @@
 // Before it starts anything it runs the preflight (preflight.hpp): RouDi's pools against the
 // graph, /dev/shm space, the DDS configuration in effect; and it stops what an earlier launch
 // of the same graph that was killed left running, saying so. While the graph runs it shows the
-// live view of status.hpp (terminal table, plain lines, JSON lines, or nothing with quiet).
+// live view of status.hpp (terminal table, plain lines, JSON lines, or nothing with quiet), and
+// with `web` the web monitor (web_monitor.hpp) beside it.
 // On a graph of several hosts (settings.hosts) it runs the nodes of one host: `host`.
 
 #include <string>
@@ -32,6 +33,8 @@ struct LaunchOptions {
   double status_period_s = 0;  // live view period; 0 = 1 s on a terminal, 5 s otherwise
   bool preflight_only = false; // check and preflight, print what was found, start nothing
   std::string host;       // multi-host graph: which host of settings.hosts this is ("" = gethostname)
+  std::string web;        // serve the web monitor (web_monitor.hpp) on this ADDR:PORT; "" = none
+  std::string web_token;  // its actions' token; "" = a fresh random one, printed at start
 };
 
 /// The host of g that this launch runs ("" for a one-host graph). Throws Error(usage) if g has

@@ -8,8 +8,8 @@
 //   json:       one JSON object per node per period on stdout (fields: docs/operating.md)
 //   quiet:      nothing periodic
 //
-// StatusMonitor is a forked child process that subscribes to the StageStats topic and passes
-// each sample up a pipe: the iceoryx runtime of a process lives until that process exits, and
+// StatusMonitor is a forked child process that subscribes to the StageStats topic (and, for the
+// web monitor, to the watched Prediction and LoopEvent topics) and passes each sample up a pipe: the iceoryx runtime of a process lives until that process exits, and
 // RouDi sends SIGTERM to (and waits for) every registered process when it stops, so the launcher
 // itself must never register with RouDi.
 
@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "myoflow/pipeline/graph.hpp"
@@ -57,6 +58,7 @@ class StatusBoard {
 
   NodeStatus* find(const std::string& id);
   std::vector<NodeStatus>& nodes() noexcept { return nodes_; }
+  const std::vector<NodeStatus>& nodes() const noexcept { return nodes_; }
   /// Takes one StageStats sample; ignores a node not in the board and a sample of an old pid.
   void update(const msg::StageStats& s, const std::string& stats_topic = "stats");
 
@@ -80,11 +82,26 @@ class StatusBoard {
 /// s as a JSON string literal (quotes and escapes included).
 std::string json_quote(const std::string& s);
 
-/// The child process that reads StageStats (see above). Stopped and reaped on destruction.
+/// A topic the monitor reads beside StageStats: type "Prediction" or "LoopEvent", over the
+/// transport its producer uses ("iox" or "dds").
+struct WatchedTopic {
+  std::string topic, type, transport;
+};
+
+/// What the monitor forwarded since the last poll.
+struct Polled {
+  std::vector<msg::StageStats> stats;
+  std::vector<std::pair<std::size_t, msg::Prediction>> predictions;  // index into the watched topics
+  std::vector<msg::LoopEvent> events;
+};
+
+/// The child process that reads StageStats (see above). Stopped and reaped on destruction. It
+/// reads like any subscriber, on drop-oldest queues: it can miss samples, never stall a node.
 class StatusMonitor {
  public:
   /// Forks; the child connects to the running RouDi (and DDS if dds_too) and forwards samples.
-  static StatusMonitor start(std::uint32_t dds_domain, bool dds_too, const std::string& stats_topic = "stats");
+  static StatusMonitor start(std::uint32_t dds_domain, bool dds_too, const std::string& stats_topic = "stats",
+                             const std::vector<WatchedTopic>& watched = {});
   StatusMonitor() = default;
   StatusMonitor(StatusMonitor&& o) noexcept;
   StatusMonitor& operator=(StatusMonitor&& o) noexcept;
@@ -94,7 +111,7 @@ class StatusMonitor {
 
   pid_t pid() const noexcept { return pid_; }
   /// Every sample that arrived since the last call; never blocks.
-  std::vector<msg::StageStats> poll();
+  Polled poll();
   /// SIGTERM, wait up to 3 s, then SIGKILL; reaps.
   void stop() noexcept;
 

@@ -3,7 +3,9 @@
 // the messages and hands them here; this class keeps the served session in memory and in its
 // store, knows when a new session begins, runs the first response and the adaptations the policy
 // asks for on the worker (online_adapter.hpp), saves every candidate with the guard's verdict
-// (model_store.hpp) and hands the accepted ones to `publish`.
+// (model_store.hpp) and hands the accepted ones to `publish`. Each step it takes (a new session,
+// a job started, a candidate published, rejected or failed) also goes to on_event() as a
+// LoopEvent, for whoever watches the loop (the web monitor); nothing acts on those.
 //
 //   adapt::OnlineLoop loop(cfg, [&](const auto& bytes, std::uint64_t v) { return publish(bytes, v); },
 //                          [&] { return model_out.has_subscribers(); });
@@ -69,6 +71,9 @@ class OnlineLoop {
   /// data) naming what does not fit.
   OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool()> has_subscribers);
   ~OnlineLoop();
+  /// Where each LoopEvent goes from now on (none by default).
+  using Notify = std::function<void(const msg::LoopEvent&)>;
+  void on_event(Notify notify);
   OnlineLoop(const OnlineLoop&) = delete;
   OnlineLoop& operator=(const OnlineLoop&) = delete;
 

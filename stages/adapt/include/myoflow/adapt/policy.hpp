@@ -6,7 +6,9 @@
 //   session                   at the end of each session (served on the next: for comparison only)
 //   every:<s>                 within the session: after <s> seconds of its data, then every <s>
 //   start:<s>,every:<e>       within the session: after <s> seconds of its data, then every <e>
-//   command                   when the file <store>/adapt.now appears
+//   command                   only when the file <store>/adapt.now appears
+//
+// Under every policy, <store>/adapt.now (the web monitor's "adapt now") also starts one.
 //
 // Seconds are seconds of data (windows x hop), so a fast replay adapts as often per window as a
 // real-time one. Every within-session adaptation starts from the calibration model.
