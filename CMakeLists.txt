@@ -85,6 +85,7 @@ endif()
 
 add_subdirectory(schemas)
 add_subdirectory(runtime)
+add_subdirectory(plot)
 add_subdirectory(stages)
 add_subdirectory(pipeline)
 add_subdirectory(eval)

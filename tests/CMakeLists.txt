@@ -10,7 +10,7 @@ target_link_libraries(myoflow_test_main PUBLIC doctest::doctest)
 file(GLOB MYOFLOW_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*/*_test.cpp)
 add_executable(myoflow_unit_tests $<TARGET_OBJECTS:myoflow_test_main> ${MYOFLOW_UNIT_TESTS})
 target_link_libraries(myoflow_unit_tests PRIVATE doctest::doctest myoflow::runtime myoflow::ingest myoflow::filter
-                      myoflow::features myoflow::sink myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record myoflow::infer myoflow::eval)
+                      myoflow::features myoflow::sink myoflow::plot myoflow::model myoflow::relabel myoflow::adapt myoflow::pipeline myoflow::record myoflow::infer myoflow::eval)
 if(MYOFLOW_SANITIZE)
   # The sanitizer tree is built at -O1, where GCC 12 takes the replaced operator delete's free()
   # for a mismatch with the replaced operator new (which calls malloc): a false positive.

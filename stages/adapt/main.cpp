@@ -37,8 +37,8 @@ std::vector<ParamSpec> specs() {
   auto pr = port_params("predictions", "predictions", "input topic of the served Predictions", "in", "Prediction");
   auto lb = port_params("labels", "labels", "input topic of LabelSpans (online pseudo-labels)", "in", "LabelSpan");
   auto out = port_params("model", "model", "output topic of accepted ModelUpdates", "out", "ModelUpdate");
-  auto ev = port_params("events", "events", "output topic of LoopEvents (each step of the loop, for the web monitor); "
-                        "empty: none", "out", "LoopEvent");
+  auto ev = port_params("events", "events", "output topic of LoopEvents (each step of the loop, for the web monitor; over DDS on "
+                        "a node with iox=false); empty: none", "out", "LoopEvent");
   for (auto* v : {&pr, &lb, &out, &ev}) s.insert(s.end(), v->begin(), v->end());
   s.insert(s.end(), {
       {"source", "", "labelled source data: a folder written by myoflow extract (<set>.npy, labels.npy, windows.npy)", true},
@@ -145,7 +145,10 @@ void run(Node& node) {
       [&] { return model_out.has_subscribers(); });
   std::optional<Publisher<msg::LoopEvent>> events_out;
   if (!p.str("events").empty()) {
-    events_out.emplace(node.publisher<msg::LoopEvent>("events"));
+    // A watcher's port: on a node without iceoryx it rides DDS rather than stop the node.
+    PortConfig ec = p.port("events");
+    if (!p.flag("iox")) ec.backend = Backend::dds;
+    events_out.emplace(node.transport().publisher<msg::LoopEvent>(ec, node.stage_id()));
     loop.on_event([&](const msg::LoopEvent& e) {
       if (auto m = events_out->loan()) {  // none free: the event is dropped, and counted by the port
         *m = e;

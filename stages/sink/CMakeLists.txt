@@ -1,5 +1,5 @@
 add_library(myoflow_sink src/latency_report.cpp src/accuracy_report.cpp src/trace_records.cpp src/trace_recorder.cpp
-            src/latency_stats.cpp src/cdf_svg.cpp src/bar_svg.cpp src/dumps.cpp)
+            src/latency_stats.cpp src/dumps.cpp)
 add_library(myoflow::sink ALIAS myoflow_sink)
 target_include_directories(myoflow_sink PUBLIC include)
 target_link_libraries(myoflow_sink PUBLIC myoflow::schemas myoflow::runtime)

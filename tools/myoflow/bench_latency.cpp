@@ -26,7 +26,7 @@
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
-#include "myoflow/sink/cdf_svg.hpp"
+#include "myoflow/plot/cdf.hpp"
 #include "myoflow/sink/latency_stats.hpp"
 #include "myoflow/sink/trace_records.hpp"
 
@@ -312,15 +312,15 @@ void summarise(Run& r, const std::string& sink_id, const std::string& sink_topic
 }
 
 std::string svg_of(const std::string& title, const std::vector<const Run*>& runs) {
-  sink::CdfPanel compute{"compute per stage", {}}, hops{"transport per hop, and end to end", {}};
+  plot::CdfPanel compute{"compute per stage", {}}, hops{"transport per hop, and end to end", {}};
   for (std::size_t k = 0; k < runs.size(); ++k) {
     int colour = 0;
     for (const auto& s : runs[k]->latency.series) {
-      sink::CdfCurve c{s.name + (k > 0 ? ", " + runs[k]->name : ""), s.ns, colour++, k > 0};
+      plot::CdfCurve c{s.name + (k > 0 ? ", " + runs[k]->name : ""), s.ns, colour++, k > 0};
       (s.kind == "compute" ? compute : hops).curves.push_back(std::move(c));
     }
   }
-  return sink::cdf_svg(title, {compute, hops});
+  return plot::cdf_svg(title, {compute, hops});
 }
 
 }  // namespace

@@ -15,7 +15,7 @@
 #include "commands.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/process.hpp"
-#include "myoflow/sink/bar_svg.hpp"
+#include "myoflow/plot/bars.hpp"
 
 namespace myoflow::tool {
 using namespace runtime;
@@ -173,7 +173,7 @@ int run_bench_compute(const BenchComputeOptions& o) {
       reps > 1 ? fmt::format("the median of {} repetitions of at least {} s each, ± their standard deviation", reps,
                              o.min_time_s)
                : fmt::format("one run of at least {} s", o.quick ? 0.005 : o.min_time_s));
-  std::vector<sink::BarRow> bars;
+  std::vector<plot::BarRow> bars;
   for (const auto& b : benches) {
     const auto t = target_us.find(b.name);
     csv << fmt::format("{},{:.1f},{:.1f},{},{:.0f},\"{}\",{}\n", b.name, b.ns, b.stddev_ns, reps, b.iterations, b.label,
@@ -186,7 +186,7 @@ int run_bench_compute(const BenchComputeOptions& o) {
     bars.push_back({b.name, {b.ns / 1e3}});
   }
   finish(dir, "Compute micro-benchmarks", o.command_line, body, "compute.svg",
-         sink::bar_svg("CPU time per call (median)", {"per call"}, bars));
+         plot::bar_svg("CPU time per call (median)", {"per call"}, bars));
   return 0;
 }
 
@@ -207,7 +207,7 @@ int run_bench_inference(const BenchInferenceOptions& o) {
       "same run; ratio = PyTorch p50 / myoflow p50.\n\n"
       "| model | implementation | threads | batch | windows | p50 µs | p99 µs | max µs | windows/s | ratio |\n"
       "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  std::vector<sink::BarRow> bars;
+  std::vector<plot::BarRow> bars;
   for (const auto& r : rows) {
     const bool batched = field(r, "batch") != "1";
     const bool torch = field(r, "impl").rfind("pytorch", 0) == 0;
@@ -222,7 +222,7 @@ int run_bench_inference(const BenchInferenceOptions& o) {
       bars.push_back({case_label(r, "model"), {number(r, "p50_us"), number(r, "p99_us")}});
   }
   finish(dir, "Inference, one window per call", o.command_line, body, "inference.svg",
-         sink::bar_svg("Inference latency per window (batch 1)", {"p50", "p99"}, bars));
+         plot::bar_svg("Inference latency per window (batch 1)", {"p50", "p99"}, bars));
   return 0;
 }
 
@@ -270,7 +270,7 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
       o.quick ? 1 : o.epochs_dann, o.quick ? 1 : o.epochs_step3,
       o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
       o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`");
-  std::vector<sink::BarRow> bars;
+  std::vector<plot::BarRow> bars;
   for (const auto& r : rows) {
     const double best = best_ours[field(r, "arch")];
     // A peer on the reference BLAS is not the one its users run: no ratio against it.
@@ -287,7 +287,7 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                     {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
   }
   finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",
-         sink::bar_svg("Time of one SCADANN adaptation", {"DANN", "step 3", "total"}, bars));
+         plot::bar_svg("Time of one SCADANN adaptation", {"DANN", "step 3", "total"}, bars));
   if (o.work_dir.empty()) {  // the bundled extracts were ours alone
     std::error_code ec;
     std::filesystem::remove_all(work, ec);

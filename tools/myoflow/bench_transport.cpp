@@ -14,7 +14,7 @@
 
 #include "bench_report.hpp"
 #include "commands.hpp"
-#include "myoflow/sink/bar_svg.hpp"
+#include "myoflow/plot/bars.hpp"
 #include "myoflow/runtime/dds_config.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -152,11 +152,11 @@ int run_bench_transport(const BenchTransportOptions& o) {
                    cpu_line) + md;
   md += "\nFiles: results.csv, results.md, latency.svg (one-way p50 and p99 per case), machine.txt; "
         "<path>-<size>-ping.log and -pong.log, each process's log.\n";
-  std::vector<sink::BarRow> bars;
+  std::vector<plot::BarRow> bars;
   for (const auto& row : rows)
     bars.push_back({row.path + ", " + row.size, {us(row.r, "one_way_p50_ns"), us(row.r, "one_way_p99_ns")}});
   std::ofstream(dir + "/latency.svg")
-      << sink::bar_svg(fmt::format("One-way latency per transport and payload ({} messages each)", o.count),
+      << plot::bar_svg(fmt::format("One-way latency per transport and payload ({} messages each)", o.count),
                        {"p50", "p99"}, bars);
   std::ofstream(dir + "/results.md") << md;
   fmt::print("{}\nresults: {}/results.csv, results.md, latency.svg, machine.txt\n", md, dir);

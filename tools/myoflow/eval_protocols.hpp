@@ -28,6 +28,8 @@ int run_longterm3dc_dynamic(const EvaluateOptions& o);
 /// accuracy per day; pseudo-label (retention, accuracy) per day for the methods that make them.
 struct SubjectResult {
   std::map<std::string, std::vector<double>> acc;
+  std::map<std::string, std::vector<std::uint64_t>> confusion;  // summed over the days (adapt::Evaluation's layout)
+  std::vector<std::int32_t> classes;                            // the gesture ids the confusion rows are
   std::map<std::string, std::vector<std::pair<double, double>>> quality;
 };
 SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::string>& methods, const std::vector<int>& days,

@@ -35,6 +35,9 @@
 #include "myoflow/eval/report.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/model/threads.hpp"
+#include "myoflow/plot/columns.hpp"
+#include "myoflow/plot/confusion.hpp"
+#include "myoflow/plot/lines.hpp"
 #include "myoflow/relabel/quality.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -223,6 +226,7 @@ SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::st
   const auto base_opt = std::make_shared<model::AdamState>(rb.optimizer);
   progress.step(fmt::format("subject {} day 1 trained", subject));
   SubjectResult out;
+  out.classes = classes;
   std::map<std::string, std::vector<adapt::Dataset>> replay;  // scadann: earlier days' pseudo-labels
   for (const int day : days) {
     const std::string order = fmt::format("&order=shuffled&seed={}", o.seed * 1000 + static_cast<std::uint64_t>(day));
@@ -244,8 +248,12 @@ SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::st
       in.seed = o.seed;
       in.max_epochs = o.max_epochs;
       const std::vector<std::int32_t> pseudo = run_method(m, *net, in);
-      const double a = adapt::evaluate(*net, test).accuracy;
+      const adapt::Evaluation ev = adapt::evaluate(*net, test);
+      const double a = ev.accuracy;
       out.acc[m].push_back(a);
+      auto& cm = out.confusion[m];
+      cm.resize(ev.confusion.size(), 0);
+      for (std::size_t i = 0; i < cm.size(); ++i) cm[i] += ev.confusion[i];
       if (!pseudo.empty()) {
         const auto q = relabel::pseudo_label_quality(pseudo.data(), stream.data.y.data(), pseudo.size());
         out.quality[m].emplace_back(q.retention(), q.accuracy());
@@ -258,6 +266,59 @@ SubjectResult kanoga_subject(const EvaluateOptions& o, const std::vector<std::st
 }
 
 namespace {
+
+// The figures beside kanoga-crossday's tables: accuracy per day for each method (no calibration
+// and recalibration dashed: the floor and the ceiling), each method's gain over no calibration
+// per subject, and a confusion matrix per method over every subject and day.
+void write_crossday_figures(const std::string& dir, const std::vector<std::string>& methods, const std::vector<int>& days,
+                            const std::vector<int>& subjects, const std::vector<SubjectResult>& results,
+                            const std::vector<std::pair<std::string, std::vector<double>>>& per_day_rows) {
+  std::vector<std::string> day_names;
+  for (const int d : days) day_names.push_back(fmt::format("day {}", d));
+  std::vector<plot::LineSeries> lines;
+  for (const auto& [m, v] : per_day_rows) {
+    plot::LineSeries s{m, {}, m == "none" || m == "recalibration", static_cast<int>(lines.size())};
+    for (std::size_t i = 0; i < days.size(); ++i) s.y.push_back(100 * v[i]);
+    lines.push_back(s);
+  }
+  std::vector<std::string> files = {"kanoga-crossday-days.svg"};
+  std::ofstream(dir + "/" + files.back()) << plot::line_svg(
+      fmt::format("kanoga-crossday: test accuracy per day, mean over {} subject(s); day 1 is the labelled one",
+                  subjects.size()),
+      "day of use (the armband put on again each day)", day_names, "test accuracy (%)", lines);
+  if (std::find(methods.begin(), methods.end(), "none") != methods.end()) {
+    std::vector<std::string> subject_names;
+    for (const int s : subjects) subject_names.push_back(fmt::format("subject {}", s));
+    std::vector<plot::ColumnSeries> gains;
+    for (std::size_t k = 0; k < methods.size(); ++k) {  // each method in its colour of the line chart
+      const std::string& m = methods[k];
+      if (m == "none") continue;
+      plot::ColumnSeries c{m, {}, static_cast<int>(k)};
+      for (const auto& r : results) c.values.push_back(100 * (mean_of(r.acc.at(m)) - mean_of(r.acc.at("none"))));
+      gains.push_back(c);
+    }
+    files.push_back("kanoga-crossday-gain.svg");
+    std::ofstream(dir + "/" + files.back()) << plot::column_svg(
+        "kanoga-crossday: gain over no calibration, mean over the days", "subject", subject_names,
+        "accuracy minus no calibration's (points)", gains);
+  }
+  if (!results.empty()) {
+    std::vector<std::string> class_names;
+    for (const auto c : results.front().classes) class_names.push_back(std::to_string(c));
+    for (const auto& m : methods) {
+      std::vector<std::uint64_t> sum;
+      for (const auto& r : results) {
+        const auto& cm = r.confusion.at(m);
+        sum.resize(cm.size(), 0);
+        for (std::size_t i = 0; i < cm.size(); ++i) sum[i] += cm[i];
+      }
+      files.push_back(fmt::format("kanoga-crossday-confusion-{}.svg", m));
+      std::ofstream(dir + "/" + files.back()) << plot::confusion_svg(
+          fmt::format("kanoga-crossday: {} on the test trials of every subject and day", m), class_names, sum);
+    }
+  }
+  fmt::print("figures: {}/{{{}}}\n", dir, fmt::join(files, ","));
+}
 
 int run_kanoga_crossday(const EvaluateOptions& o) {
   const std::vector<std::string> methods = o.methods.empty() ? method_names() : o.methods;
@@ -330,6 +391,7 @@ int run_kanoga_crossday(const EvaluateOptions& o) {
     for (std::size_t i = 0; i < acc_all[m].size(); ++i)
       report.csv += fmt::format("per block,{},{},{}\n", m, i, acc_all[m][i]);
   report.write(o.out_dir, "kanoga-crossday");
+  write_crossday_figures(o.out_dir, methods, days, subjects, results, per_day_rows);
   return 0;
 }
 

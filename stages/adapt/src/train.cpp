@@ -21,6 +21,7 @@ Evaluation evaluate(model::Network& net, const Dataset& d) {
   if (d.size() == 0) return ev;
   const std::vector<float> p = detail::probabilities(net, d);
   const std::size_t k = net.n_classes();
+  ev.confusion.assign(k * k, 0);
   double loss = 0;
   std::size_t right = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
@@ -28,7 +29,9 @@ Evaluation evaluate(model::Network& net, const Dataset& d) {
     const auto label = static_cast<std::size_t>(d.y[i]);
     // Softmax in float may round a tiny probability to 0; clamp as a log-softmax would not.
     loss -= std::log(std::max(static_cast<double>(row[label]), 1e-30));
-    if (static_cast<std::size_t>(std::max_element(row, row + k) - row) == label) ++right;
+    const auto predicted = static_cast<std::size_t>(std::max_element(row, row + k) - row);
+    if (predicted == label) ++right;
+    ++ev.confusion[label * k + predicted];
   }
   ev.loss = loss / static_cast<double>(d.size());
   ev.accuracy = static_cast<double>(right) / static_cast<double>(d.size());

@@ -88,11 +88,13 @@ double default_lr(const std::string& architecture);
 /// weights `net` holds, so calling it on a trained model is recalibration.
 FitResult train_supervised(model::Network& net, const Dataset& labelled, const FitConfig& cfg);
 
-/// Eval-mode mean cross-entropy and accuracy of a network on labelled windows.
+/// Eval-mode mean cross-entropy and accuracy of a network on labelled windows, and the
+/// confusion matrix behind the accuracy.
 struct Evaluation {
   double loss = 0;
   double accuracy = 0;
   std::size_t n = 0;
+  std::vector<std::uint64_t> confusion;  // n_classes x n_classes, [label * n_classes + argmax]
 };
 Evaluation evaluate(model::Network& net, const Dataset& d);
 

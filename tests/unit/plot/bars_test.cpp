@@ -1,4 +1,4 @@
-#include "myoflow/sink/bar_svg.hpp"
+#include "myoflow/plot/bars.hpp"
 
 #include <doctest/doctest.h>
 
@@ -12,10 +12,10 @@ std::size_t count(const std::string& s, const std::string& what) {
 }
 }  // namespace
 
-TEST_SUITE("sink.bar_svg") {
+TEST_SUITE("plot.bars") {
 
 TEST_CASE("a bar chart draws one bar per row and series with a value, labelled, over whole decades") {
-  const auto svg = sink::bar_svg("compute <per call>", {"p50", "p99"},
+  const auto svg = plot::bar_svg("compute <per call>", {"p50", "p99"},
                                  {{"filter & block", {0.6, 2.5}}, {"tsd", {33.7, 0.0}}, {"sampen", {155.0, 900.0}}});
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
   CHECK(svg.find("</svg>") != std::string::npos);
@@ -29,7 +29,7 @@ TEST_CASE("a bar chart draws one bar per row and series with a value, labelled, 
 }
 
 TEST_CASE("a bar chart of no values is still a valid document") {
-  const auto svg = sink::bar_svg("empty", {"p50"}, {{"nothing", {0.0}}});
+  const auto svg = plot::bar_svg("empty", {"p50"}, {{"nothing", {0.0}}});
   CHECK(svg.find("</svg>") != std::string::npos);
   CHECK(count(svg, "<rect x=") == 1);  // the legend key only
 }

@@ -1,14 +1,14 @@
-#include "myoflow/sink/bar_svg.hpp"
+#include "myoflow/plot/bars.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
 
-#include "myoflow/sink/cdf_svg.hpp"
-#include "svg_text.hpp"
+#include "myoflow/plot/cdf.hpp"
+#include "myoflow/plot/svg.hpp"
 
-namespace myoflow::sink {
+namespace myoflow::plot {
 namespace {
 
 // Layout, in px.
@@ -79,4 +79,4 @@ std::string bar_svg(const std::string& title, const std::vector<std::string>& se
   return out;
 }
 
-}  // namespace myoflow::sink
+}  // namespace myoflow::plot

@@ -1,4 +1,4 @@
-#include "myoflow/sink/cdf_svg.hpp"
+#include "myoflow/plot/cdf.hpp"
 
 #include <doctest/doctest.h>
 
@@ -19,11 +19,11 @@ std::vector<std::int64_t> range_ns(std::int64_t from, std::int64_t to, std::int6
 }
 }  // namespace
 
-TEST_SUITE("sink.cdf_svg") {
+TEST_SUITE("plot.cdf") {
 
 TEST_CASE("the x axis spans whole decades of µs and is logarithmic") {
-  sink::CdfPanel p{"compute", {{"a", range_ns(2'500, 40'000, 500), 0, false}, {"b", {0, 700'000}, 1, true}}};
-  const auto axis = sink::log_axis({p});
+  plot::CdfPanel p{"compute", {{"a", range_ns(2'500, 40'000, 500), 0, false}, {"b", {0, 700'000}, 1, true}}};
+  const auto axis = plot::log_axis({p});
   CHECK(axis.first_decade == 0);  // 2.5 µs -> from 1 µs
   CHECK(axis.last_decade == 3);   // 700 µs -> to 1 ms
   // Equal ratios are equal distances: 1 -> 10 µs as wide as 10 -> 100 µs.
@@ -33,21 +33,21 @@ TEST_CASE("the x axis spans whole decades of µs and is logarithmic") {
   CHECK(x100 - x10 == doctest::Approx(100));
   CHECK(axis.x(0, 0, 300) == doctest::Approx(0));      // 0 ns sits at the left edge
   CHECK(axis.x(1e9, 0, 300) == doctest::Approx(300));  // beyond the axis: the right edge
-  CHECK(sink::decade_label(0) == "1 µs");
-  CHECK(sink::decade_label(2) == "100 µs");
-  CHECK(sink::decade_label(3) == "1 ms");
-  CHECK(sink::decade_label(5) == "100 ms");
-  CHECK(sink::decade_label(6) == "1 s");
-  CHECK(sink::decade_label(-1) == "0.1 µs");
+  CHECK(plot::decade_label(0) == "1 µs");
+  CHECK(plot::decade_label(2) == "100 µs");
+  CHECK(plot::decade_label(3) == "1 ms");
+  CHECK(plot::decade_label(5) == "100 ms");
+  CHECK(plot::decade_label(6) == "1 s");
+  CHECK(plot::decade_label(-1) == "0.1 µs");
 }
 
 TEST_CASE("an SVG document with a curve and a legend entry per series, dashed where asked") {
   std::vector<std::int64_t> many(100'000);
   std::iota(many.begin(), many.end(), 1'000);
-  sink::CdfPanel compute{"compute per stage", {{"filter", range_ns(1'000, 9'000, 10), 0, false},
+  plot::CdfPanel compute{"compute per stage", {{"filter", range_ns(1'000, 9'000, 10), 0, false},
                                                {"filter (stress)", range_ns(1'500, 12'000, 10), 0, true}}};
-  sink::CdfPanel hops{"hops & end to end", {{"ingest -> filter", many, 1, false}}};
-  const std::string svg = sink::cdf_svg("latency <graph>", {compute, hops});
+  plot::CdfPanel hops{"hops & end to end", {{"ingest -> filter", many, 1, false}}};
+  const std::string svg = plot::cdf_svg("latency <graph>", {compute, hops});
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
   CHECK(svg.find("</svg>\n") == svg.size() - 7);
   CHECK(count(svg, "<path ") == 3);
@@ -64,8 +64,8 @@ TEST_CASE("an SVG document with a curve and a legend entry per series, dashed wh
 }
 
 TEST_CASE("the step CDF climbs from 0 to 1 over the plot") {
-  sink::CdfPanel p{"one", {{"x", {10'000, 20'000}, 0, false}}};
-  const std::string svg = sink::cdf_svg("t", {p});
+  plot::CdfPanel p{"one", {{"x", {10'000, 20'000}, 0, false}}};
+  const std::string svg = plot::cdf_svg("t", {p});
   const auto start = svg.find("<path d=\"M") + 10;
   const std::string d = svg.substr(start, svg.find('"', start) - start);
   // Plot top is 36 + 28 = 64 px, height 250: y = 314 at fraction 0, 64 at fraction 1.

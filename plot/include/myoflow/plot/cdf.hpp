@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-namespace myoflow::sink {
+namespace myoflow::plot {
 
 struct CdfCurve {
   std::string label;
@@ -47,4 +47,4 @@ std::string decade_grid(const LogAxis& axis, double left, double width, double t
 /// The whole SVG document; every panel shares one x axis.
 std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panels);
 
-}  // namespace myoflow::sink
+}  // namespace myoflow::plot

@@ -1,4 +1,4 @@
-#include "myoflow/sink/cdf_svg.hpp"
+#include "myoflow/plot/cdf.hpp"
 
 #include <algorithm>
 #include <array>
@@ -6,9 +6,9 @@
 
 #include <fmt/format.h>
 
-#include "svg_text.hpp"
+#include "myoflow/plot/svg.hpp"
 
-namespace myoflow::sink {
+namespace myoflow::plot {
 namespace {
 
 using svg::escape;
@@ -141,4 +141,4 @@ std::string cdf_svg(const std::string& title, const std::vector<CdfPanel>& panel
   return out;
 }
 
-}  // namespace myoflow::sink
+}  // namespace myoflow::plot

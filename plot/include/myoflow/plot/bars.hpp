@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace myoflow::sink {
+namespace myoflow::plot {
 
 struct BarRow {
   std::string label;
@@ -17,4 +17,4 @@ struct BarRow {
 
 std::string bar_svg(const std::string& title, const std::vector<std::string>& series, const std::vector<BarRow>& rows);
 
-}  // namespace myoflow::sink
+}  // namespace myoflow::plot
