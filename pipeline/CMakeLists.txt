@@ -26,7 +26,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
 # cpp-httplib (Debian's libcpp-httplib-dev, a compiled library): its pkg-config flags must match
 # the ones the library was built with, TLS and compression included, though we serve plain HTTP.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)  # GLOBAL: the integration tests are its clients
 
 add_library(myoflow_pipeline src/graph.cpp src/check.cpp src/preflight.cpp src/status.cpp src/launcher.cpp
                              src/web_monitor.cpp src/attach.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)

@@ -48,9 +48,10 @@ myoflow_warnings(myoflow-test-peer)
 
 add_executable(myoflow_integration_tests $<TARGET_OBJECTS:myoflow_test_main> integration/demo_test.cpp integration/infer_test.cpp integration/launch_test.cpp integration/multihost_test.cpp integration/signal_test.cpp
                integration/transport_test.cpp integration/selfcal_test.cpp integration/bench_latency_test.cpp integration/security_test.cpp
+               integration/web_monitor_test.cpp
                integration/record_test.cpp)
 target_link_libraries(myoflow_integration_tests PRIVATE doctest::doctest myoflow::runtime myoflow::features myoflow::sink
-                      myoflow::ingest myoflow::record)
+                      myoflow::ingest myoflow::record PkgConfig::HTTPLIB)
 # The example plug-in, built out of tree against an installed copy by the plugin_built fixture.
 set(MYOFLOW_PLUGIN_SCRATCH ${CMAKE_CURRENT_BINARY_DIR}/plugin-example)
 target_compile_definitions(myoflow_integration_tests PRIVATE MYOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
