@@ -7,5 +7,5 @@ add_library(myoflow_eval ${MYOFLOW_EVAL_SOURCES})
 add_library(myoflow::eval ALIAS myoflow_eval)
 target_include_directories(myoflow_eval PUBLIC include)
 target_link_libraries(myoflow_eval PUBLIC myoflow::adapt myoflow::pipeline myoflow::filter myoflow::runtime
-                      PRIVATE Threads::Threads)
+                      PRIVATE myoflow::plot Threads::Threads)
 myoflow_warnings(myoflow_eval)

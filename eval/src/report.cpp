@@ -1,5 +1,7 @@
 #include "myoflow/eval/report.hpp"
 
+#include "myoflow/plot/columns.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -85,6 +87,7 @@ void Report::table(const std::string& title, const std::vector<std::string>& col
   fmt::print("{}", t);
   std::fflush(stdout);
   markdown += t;
+  figures.push_back({title, columns, rows});
 }
 
 void Report::text_table(const std::string& title, const std::vector<std::string>& columns,
@@ -152,6 +155,22 @@ void Report::write(const std::string& dir, const std::string& name) const {
   std::ofstream md(dir + "/" + name + ".md"), cv(dir + "/" + name + ".csv");
   md << markdown;
   cv << csv;
+  std::vector<std::string> files;
+  for (std::size_t k = 0; k < figures.size(); ++k) {
+    const Figure& f = figures[k];
+    std::vector<plot::ColumnSeries> series;
+    for (const auto& [row, values] : f.rows) {
+      plot::ColumnSeries c{row, {}};
+      for (const double v : values) c.values.push_back(v < 0 ? std::nan("") : 100 * v);  // < 0: not measured
+      series.push_back(std::move(c));
+    }
+    files.push_back(fmt::format("{}-{}.svg", name, k + 1));
+    std::ofstream(dir + "/" + files.back()) << plot::column_svg(f.title, "", f.columns, "%", series);
+  }
+  if (!files.empty()) {
+    md << "\nFigures: " << fmt::format("{}", fmt::join(files, ", ")) << " (one per table, in order)\n";
+    fmt::print("figures: {}/{{{}}}\n", dir, fmt::join(files, ","));
+  }
   if (!md || !cv) throw Error(Exit::usage, "--out: could not write {}/{}.md and .csv (is the folder writable?)", dir, name);
 }
 

@@ -3,6 +3,7 @@
 // every figure also in <out>/<protocol>.csv (table,row,column,value). A comparison table lays
 // methods out as the paper's tables do — mean, STD, Friedman rank, Holm-corrected Wilcoxon p
 // against a baseline, Cohen's dz — with the paper's own figures beside ours where it has them.
+// Every table of accuracies is also drawn (myoflow::plot): <out>/<protocol>-<k>.svg.
 
 #include <map>
 #include <string>
@@ -36,6 +37,13 @@ struct MethodScores {
 
 struct Report {
   std::string markdown, csv = "table,row,column,value\n";
+  /// Every table() also becomes a figure: <name>-<k>.svg, a column per row and table column.
+  struct Figure {
+    std::string title;
+    std::vector<std::string> columns;
+    std::vector<std::pair<std::string, std::vector<double>>> rows;
+  };
+  std::vector<Figure> figures;
   bool paper_noted = false;  // the paper's source is printed under the first table that quotes it
   /// Accuracies (0..1) printed as percent; a negative value prints as "–".
   void table(const std::string& title, const std::vector<std::string>& columns,
@@ -48,6 +56,7 @@ struct Report {
   /// paper's figures for (paper_group, paper_key) when `paper` has the group.
   void comparison(const std::string& title, const std::vector<MethodScores>& methods, std::size_t baseline,
                   const PaperTable& paper, const std::string& paper_group);
+  /// <dir>/<name>.md, <name>.csv and each figure as <name>-<k>.svg (k from 1, listed in the .md).
   void write(const std::string& dir, const std::string& name) const;
 };
 
