@@ -3,8 +3,9 @@
 #   ingest -> filter (20-495 Hz) -> features (tsd) -> infer (an LDA) -> sink
 # The sink records every message's trace when bench latency asks it to (records=). Every edge is
 # lossless (overflow: block, 64 deep), so that every window is measured: a stage that falls behind
-# shows as queueing in the hops instead of as windows missing. The model is not shipped; calibrate
-# one on the train block first:
+# shows as queueing in the hops instead of as windows missing. The model is not shipped: bench
+# latency calibrates it on the train block when models/bench-lda.myom is missing (--calibrate),
+# which is the same as, by hand:
 #   myoflow extract --source 'bundled:?split=train' --features tsd --out models/bench-train
 #   myoflow model fit-lda --features models/bench-train/tsd.npy --labels models/bench-train/labels.npy \
 #                         --feature-set tsd --out models/bench-lda.myom

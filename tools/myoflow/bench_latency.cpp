@@ -325,6 +325,64 @@ std::string svg_of(const std::string& title, const std::vector<const Run*>& runs
 
 }  // namespace
 
+// The model of every infer node whose model_file is missing: an LDA fitted on `source` with the
+// features the graph feeds that node (its features stage's set, windows and filter), written to
+// model_file, as the graph file's comment says to do by hand. So the bench runs on a fresh clone.
+void calibrate_missing_models(const pipeline::Graph& g, const pipeline::CheckResult& c, const std::string& source,
+                              const std::string& work) {
+  for (const auto& n : g.nodes) {
+    if (n.stage != "infer") continue;
+    const std::string model = param_or_default(n, c, "model_file");
+    if (model.empty() || std::filesystem::exists(model)) continue;
+    if (source.empty())
+      throw Error(Exit::usage, "infer node '{}': model_file {} does not exist (calibrate it as the graph's comment says, "
+                               "or let --calibrate do it)", n.id, model);
+    const pipeline::Node* feats = nullptr;
+    for (const auto& e : c.edges)
+      if (e.to_node == n.id && e.type == "FeatureFrame")
+        for (const auto& m : g.nodes)
+          if (m.id == e.from_node && m.stage == "features") feats = &m;
+    if (feats == nullptr)
+      throw Error(Exit::usage, "infer node '{}': model_file {} does not exist, and no features node feeds it to calibrate "
+                               "one from", n.id, model);
+    ExtractOptions ex;
+    ex.source = source;
+    ex.sets = {param_or_default(*feats, c, "sets")};
+    if (ex.sets.front().find(',') != std::string::npos)
+      throw Error(Exit::usage, "infer node '{}': model_file {} does not exist, and its features node computes several sets "
+                               "({}): calibrate it by hand", n.id, model, ex.sets.front());
+    ex.window_ms = std::stod(param_or_default(*feats, c, "window_ms"));
+    ex.hop_ms = std::stod(param_or_default(*feats, c, "hop_ms"));
+    // The features stage's own filter, or, where it filters nothing, the filter stage before it.
+    ex.filter = param_or_default(*feats, c, "filter");
+    if (ex.filter == "none")
+      for (const auto& e : c.edges)
+        if (e.to_node == feats->id)
+          for (const auto& m : g.nodes)
+            if (m.id == e.from_node && m.stage == "filter") ex.filter = "streaming";
+    ex.out_dir = work + "/calibration-" + n.id;
+    log::info("infer node '{}': {} does not exist; calibrating an LDA on {} ({} features, filter {}) into it", n.id,
+              model, source, ex.sets.front(), ex.filter);
+    if (const int code = run_extract(ex); code != 0)
+      throw Error(static_cast<Exit>(code), "calibrating infer node '{}': extracting {} failed", n.id, source);
+    const auto info = ingest::open_source(source)->info();
+    FitLdaOptions fl;
+    fl.features = ex.out_dir + "/" + ex.sets.front() + ".npy";
+    fl.labels = ex.out_dir + "/labels.npy";
+    fl.out = model;
+    fl.common.feature_set = ex.sets.front();
+    fl.common.filter = ex.filter;
+    fl.common.window_ms = ex.window_ms;
+    fl.common.hop_ms = ex.hop_ms;
+    fl.common.sample_rate_hz = info.sample_rate_hz;
+    fl.common.n_channels = info.n_channels;
+    fl.common.training_data = source;
+    if (const auto dir = std::filesystem::path(model).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+    if (const int code = run_fit_lda(fl); code != 0)
+      throw Error(static_cast<Exit>(code), "calibrating infer node '{}': fitting the LDA failed", n.id);
+  }
+}
+
 int run_bench_latency(const BenchLatencyOptions& o) {
   pipeline::Graph g = pipeline::load_graph(o.graph);
   pipeline::apply_overrides(g, o.overrides);
@@ -354,6 +412,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
 
   const std::string out = results_dir(o.out_dir);
   const std::string work = make_work_dir(o.work_dir, "myoflow-bench-latency");
+  calibrate_missing_models(resolved, checked, o.calibrate, work);
   timespec res{};
   clock_getres(CLOCK_MONOTONIC, &res);
   const std::int64_t tolerance_ns = std::int64_t{res.tv_sec} * 1'000'000'000 + res.tv_nsec;

@@ -33,6 +33,9 @@ struct BenchLatencyOptions {
   std::string stress_source = "bundled:?split=train";  // labelled data of the training under load
   std::string stress_target = "bundled:?split=test";   // the session it adapts to
   std::string stress_method = "scadann";
+  // An infer node whose model_file does not exist gets an LDA calibrated on this labelled source,
+  // with the features its graph computes, written to that model_file; "" = refuse instead.
+  std::string calibrate = "bundled:?split=train";
   std::string command_line;             // how this run was asked for, for the report
 };
 int run_bench_latency(const BenchLatencyOptions& o);

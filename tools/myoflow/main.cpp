@@ -111,6 +111,8 @@ int main(int argc, char** argv) {
   bl_cmd->add_flag("--stress", bl.stress, "run again while an adaptation trains (myoflow adapt, niced) and compare");
   bl_cmd->add_option("--stress-nice", bl.stress_nice, "nice increment of that adaptation")->capture_default_str();
   bl_cmd->add_option("--stress-method", bl.stress_method, "its method")->capture_default_str();
+  bl_cmd->add_option("--calibrate", bl.calibrate, "labelled source to calibrate an LDA on for an infer node whose "
+                                                  "model_file is missing ('' = refuse)")->capture_default_str();
   bl_cmd->add_option("--sink", bl.sink, "the sink node measured (default: the graph's only sink)");
   bl_cmd->add_option("--out", bl.out_dir, "results folder")->capture_default_str();
   bl_cmd->add_option("--work-dir", bl.work_dir, "folder for the nodes' logs (default: a new one under /tmp)");
