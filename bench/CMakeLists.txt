@@ -2,6 +2,16 @@ add_executable(myoflow-bench-pingpong transport/pingpong.cpp)
 target_link_libraries(myoflow-bench-pingpong PRIVATE myoflow::runtime)
 myoflow_warnings(myoflow-bench-pingpong)
 
+# The raw baselines `myoflow bench transport` measures beside its paths: the iceoryx C API alone,
+# and Cyclone DDS alone with loans on shared memory. Neither uses myoflow's runtime or schemas.
+add_executable(myoflow-bench-raw-iox transport/raw_iox.c)
+target_link_libraries(myoflow-bench-raw-iox PRIVATE iceoryx_binding_c::iceoryx_binding_c m)
+myoflow_warnings(myoflow-bench-raw-iox)
+idlc_generate(TARGET myoflow_bench_raw_idl FILES transport/raw_dds.idl DEFAULT_EXTENSIBILITY final)
+add_executable(myoflow-bench-raw-dds transport/raw_dds.c)
+target_link_libraries(myoflow-bench-raw-dds PRIVATE myoflow_bench_raw_idl CycloneDDS::ddsc m)
+myoflow_warnings(myoflow-bench-raw-dds)
+
 find_package(benchmark REQUIRED)
 add_executable(myoflow-bench-compute compute/compute_bench.cpp)
 target_link_libraries(myoflow-bench-compute PRIVATE myoflow::features myoflow::filter benchmark::benchmark)

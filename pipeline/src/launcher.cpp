@@ -12,6 +12,7 @@
 #include <sstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <memory>
 #include <set>
 #include <thread>
@@ -230,6 +231,11 @@ int launch(const Graph& given, const LaunchOptions& o) {
   }
   const Graph g = substituted(given);  // ${data_dir} in the parameters, as checked
   const std::string host = choose_host(g, o.host);
+  std::optional<WebOptions> web_options;  // a bad --web address is refused before anything starts
+  if (!o.web.empty()) {
+    web_options = parse_web_address(o.web);
+    web_options->token = o.web_token;
+  }
   std::filesystem::create_directories(o.work_dir);
   const std::string state = state_path(g, host);
   remove_stale(state);
@@ -279,10 +285,8 @@ int launch(const Graph& given, const LaunchOptions& o) {
   for (const Node* n : local)
     if (const Param* p = n->param("iox"); p != nullptr && (p->value == "false" || p->value == "0")) dds_stats = true;
   std::unique_ptr<WebMonitor> web;
-  if (!o.web.empty()) {
-    WebOptions wo = parse_web_address(o.web);
-    wo.token = o.web_token;
-    web = std::make_unique<WebMonitor>(g, checked, local, log_dir, wo);
+  if (web_options) {
+    web = std::make_unique<WebMonitor>(g, checked, local, log_dir, *web_options);
     log::info("web monitor: {}#token={} (the page is read-only; its \"adapt now\" needs the token: Authorization: "
               "Bearer {})", web->url(), web->token(), web->token());
   }

@@ -42,12 +42,12 @@ void check_folder(const std::string& out, const char* svg, const std::string& co
 
 }  // namespace
 
-TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP for every payload, losing nothing") {
+TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP for every payload, beside the raw APIs, losing nothing") {
   const std::string dir = scratch("bench-transport"), out = dir + "/results";
   test::run_tool(dir, "bench", {"bench", "transport", "--count", "60", "--warmup", "10", "--out", out});
   check_folder(out, "latency.svg", "bench transport");
   const auto rows = read_csv(out + "/results.csv");
-  REQUIRE(rows.size() == 9);
+  REQUIRE(rows.size() == 15);
   std::map<std::string, std::size_t> per_path;
   for (const auto& r : rows) {
     CAPTURE(r.at("path"));
@@ -62,17 +62,19 @@ TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP
     CHECK(p50 > 0);
     CHECK(p50 <= rtt50);
     // Shared memory and loans where the path promises them, and only there.
-    const bool shm = r.at("path") != "dds-udp";
+    const bool shm = r.at("path") != "dds-udp";  // the raw peers too: iox-raw, dds-shm-raw
     CHECK(r.at("shm") == (shm ? "1" : "0"));
     CHECK(r.at("loan") == (shm ? "1" : "0"));
   }
-  CHECK(per_path == std::map<std::string, std::size_t>{{"dds-shm", 3}, {"dds-udp", 3}, {"iox", 3}});
+  CHECK(per_path == std::map<std::string, std::size_t>{
+                        {"dds-shm", 3}, {"dds-shm-raw", 3}, {"dds-udp", 3}, {"iox", 3}, {"iox-raw", 3}});
   // Zero copy: iceoryx sent no datagram at all; the UDP path sent at least one per 1 MiB message.
   for (const auto& r : rows) {
-    if (r.at("path") == "iox") CHECK(r.at("udp_datagrams") == "0");
+    if (r.at("path") == "iox" || r.at("path") == "iox-raw") CHECK(r.at("udp_datagrams") == "0");
     if (r.at("path") == "dds-udp" && r.at("size") == "1m") CHECK(std::stoul(r.at("udp_datagrams")) >= 70);
   }
   CHECK(read_file(out + "/results.md").find("Growth of the median") != std::string::npos);
+  CHECK(read_file(out + "/results.md").find("myoflow over the raw API") != std::string::npos);
 }
 
 TEST_CASE("bench compute --quick times the filter, the windower and every registered feature set") {

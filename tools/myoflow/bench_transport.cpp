@@ -3,6 +3,8 @@
 //   iox      iceoryx C API, zero copy, WaitSet wake-up
 //   dds-shm  Cyclone DDS over iceoryx shared memory, loaned samples
 //   dds-udp  Cyclone DDS over UDP loopback, copying and serialising
+// and, right after iox and dds-shm, the same exchange through the raw API alone
+// (myoflow-bench-raw-iox, myoflow-bench-raw-dds: bench/transport), with ours over raw per payload.
 // Each case is two processes (myoflow-bench-pingpong ping and pong). The UDP datagrams the case
 // sent (from /proc/net/snmp) show whether shared memory really carried the payload.
 
@@ -20,6 +22,7 @@
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "myoflow/schemas.hpp"
 
 namespace myoflow::tool {
 using namespace runtime;
@@ -70,6 +73,10 @@ int run_bench_transport(const BenchTransportOptions& o) {
   Roudi roudi;
   if (!roudi_running()) roudi = Roudi::start(default_mempools(), dir);
   const std::string exe = executable_dir() + "/myoflow-bench-pingpong";
+  // What our ping sends per size: the raw iceoryx peer sends as many bytes.
+  const auto payload_bytes = [](const std::string& size) -> std::size_t {
+    return size == "2k" ? sizeof(msg::BenchPayload2k) : size == "64k" ? sizeof(msg::BenchPayload64k) : sizeof(msg::BenchPayload1m);
+  };
 
   struct Row {
     std::string path, size;
@@ -77,39 +84,56 @@ int run_bench_transport(const BenchTransportOptions& o) {
     std::uint64_t datagrams;
   };
   std::vector<Row> rows;
+  // One case: pong started and ready, then ping run to its end; its result line, and the UDP
+  // datagrams sent meanwhile (shared memory sends none with the payload).
+  auto run_case = [&](const std::string& path, const std::string& size, std::vector<std::string> pong_argv,
+                      std::vector<std::string> ping_argv, DdsConfig dds) {
+    ChildProcess::Options po;
+    po.env = {{"CYCLONEDDS_URI", std::string(dds_config_xml(dds))}};
+    const std::string tag = path + "-" + size;
+    po.stderr_path = dir + "/" + tag + "-pong.log";
+    po.ready_pipe = true;
+    auto pong = ChildProcess::spawn(pong_argv, po);
+    if (!pong.wait_ready(30)) throw Error(Exit::unavailable, "pong for {} did not start: see {}", tag, po.stderr_path);
+    const std::uint64_t udp_before = udp_out_datagrams();
+    po.stderr_path = dir + "/" + tag + "-ping.log";
+    po.stdout_path = dir + "/" + tag + "-ping.out";
+    po.ready_pipe = false;
+    auto ping = ChildProcess::spawn(ping_argv, po);
+    const double budget_s = 30 + (o.count + o.warmup) * (1.0 / o.rate_hz + 0.01);
+    const auto code = ping.wait(budget_s);
+    const std::uint64_t datagrams = udp_out_datagrams() - udp_before;
+    pong.stop(5);
+    if (!code || *code != 0)
+      throw Error(Exit::software, "ping for {} failed ({}); its log:\n{}", tag,
+                  code ? fmt::format("exit {}", *code) : "timed out", read_file(dir + "/" + tag + "-ping.log"));
+    rows.push_back({path, size, parse_result(read_file(po.stdout_path)), datagrams});
+    log::info("{}: one-way p50 {:.1f} µs", tag, us(rows.back().r, "one_way_p50_ns"));
+  };
+  const std::string raw_iox = executable_dir() + "/myoflow-bench-raw-iox";
+  const std::string raw_dds = executable_dir() + "/myoflow-bench-raw-dds";
+  const std::string n = std::to_string(o.count), w = std::to_string(o.warmup), hz = fmt::format("{}", o.rate_hz);
   for (const auto& path : paths) {
     if (path != "iox" && path != "dds-shm" && path != "dds-udp")
       throw Error(Exit::usage, "path '{}' is not one of iox, dds-shm, dds-udp", path);
     for (const auto& size : sizes) {
+      if (size != "2k" && size != "64k" && size != "1m") throw Error(Exit::usage, "size '{}' is not one of 2k, 64k, 1m", size);
       std::vector<std::string> common = {
           "size=" + size, std::string("transport=") + (path == "iox" ? "iox" : "dds"), "stats=",
           fmt::format("count={}", o.count), fmt::format("warmup={}", o.warmup), fmt::format("rate_hz={}", o.rate_hz)};
       if (path == "dds-udp") common.push_back("iox=false");
-      ChildProcess::Options po;
-      po.env = {{"CYCLONEDDS_URI", std::string(dds_config_xml(path == "dds-udp" ? DdsConfig::udp : DdsConfig::shm))}};
-      const std::string tag = path + "-" + size;
-      po.stderr_path = dir + "/" + tag + "-pong.log";
-      po.ready_pipe = true;
-      auto pong_argv = common;
+      auto pong_argv = common, ping_argv = common;
       pong_argv.insert(pong_argv.begin(), {exe, "role=pong", "name=pong", "stage_id=2"});
-      auto pong = ChildProcess::spawn(pong_argv, po);
-      if (!pong.wait_ready(30)) throw Error(Exit::unavailable, "pong for {} did not start: see {}", tag, po.stderr_path);
-      const std::uint64_t udp_before = udp_out_datagrams();
-      po.stderr_path = dir + "/" + tag + "-ping.log";
-      po.stdout_path = dir + "/" + tag + "-ping.out";
-      po.ready_pipe = false;
-      auto ping_argv = common;
       ping_argv.insert(ping_argv.begin(), {exe, "role=ping", "name=ping", "stage_id=1"});
-      auto ping = ChildProcess::spawn(ping_argv, po);
-      const double budget_s = 30 + (o.count + o.warmup) * (1.0 / o.rate_hz + 0.01);
-      const auto code = ping.wait(budget_s);
-      const std::uint64_t datagrams = udp_out_datagrams() - udp_before;
-      pong.stop(5);
-      if (!code || *code != 0)
-        throw Error(Exit::software, "ping for {} failed ({}); its log:\n{}", tag,
-                    code ? fmt::format("exit {}", *code) : "timed out", read_file(dir + "/" + tag + "-ping.log"));
-      rows.push_back({path, size, parse_result(read_file(po.stdout_path)), datagrams});
-      log::info("{}: one-way p50 {:.1f} µs", tag, us(rows.back().r, "one_way_p50_ns"));
+      const DdsConfig dds = path == "dds-udp" ? DdsConfig::udp : DdsConfig::shm;
+      run_case(path, size, pong_argv, ping_argv, dds);
+      // The same exchange through the raw API alone, right after, in the same state of the machine.
+      if (o.raw && path == "iox") {
+        const std::string bytes = std::to_string(payload_bytes(size)), reply = std::to_string(payload_bytes("2k"));
+        run_case("iox-raw", size, {raw_iox, "pong", bytes, reply, n, w, hz}, {raw_iox, "ping", bytes, reply, n, w, hz}, dds);
+      }
+      if (o.raw && path == "dds-shm")
+        run_case("dds-shm-raw", size, {raw_dds, "pong", size, n, w, hz}, {raw_dds, "ping", size, n, w, hz}, dds);
     }
   }
 
@@ -146,6 +170,23 @@ int run_bench_transport(const BenchTransportOptions& o) {
       md += fmt::format("- {}: {} -> {}: x{:.2f}\n", path, first->size, last->size,
                         us(last->r, "one_way_p50_ns") / us(first->r, "one_way_p50_ns"));
   }
+  // Ours over the raw API, per payload, from the same run.
+  std::string ratios;
+  for (const auto& [ours, raw] : {std::pair<std::string, std::string>{"iox", "iox-raw"}, {"dds-shm", "dds-shm-raw"}})
+    for (const auto& a : rows) {
+      if (a.path != ours) continue;
+      for (const auto& b : rows)
+        if (b.path == raw && b.size == a.size)
+          ratios += fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.1f} | {:.2f} |\n", ours, a.size,
+                                us(a.r, "one_way_p50_ns"), us(b.r, "one_way_p50_ns"),
+                                us(a.r, "one_way_p50_ns") / us(b.r, "one_way_p50_ns"), us(a.r, "one_way_p99_ns"),
+                                us(b.r, "one_way_p99_ns"), us(a.r, "one_way_p99_ns") / us(b.r, "one_way_p99_ns"));
+    }
+  if (!ratios.empty())
+    md += "\nmyoflow over the raw API, same payload, same run (iox-raw: the iceoryx C API alone, its WaitSet wake-up; "
+          "dds-shm-raw: Cyclone DDS alone, loans on shared memory, its own waitset):\n\n"
+          "| path | payload | p50 µs | raw p50 µs | p50 ratio | p99 µs | raw p99 µs | p99 ratio |\n"
+          "|---|---|---:|---:|---:|---:|---:|---:|\n" + ratios;
   std::string cpu_line;
   std::ofstream(dir + "/machine.txt") << machine_summary(o.command_line, cpu_line);
   md = fmt::format("# Transport: one-way latency\n\nCommand: `{}`  \nMachine: {} (machine.txt)\n\n", o.command_line,

@@ -60,6 +60,7 @@ struct BenchTransportOptions {
   double rate_hz = 1000;
   std::string sizes = "2k,64k,1m";
   std::string paths = "iox,dds-shm,dds-udp";
+  bool raw = true;  // also the raw iceoryx and Cyclone peers beside iox and dds-shm
   std::string out_dir = "results/transport";
   std::string command_line;  // how this run was asked for, for machine.txt
 };
