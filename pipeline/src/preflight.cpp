@@ -125,9 +125,11 @@ std::vector<runtime::Mempool> graph_mempools(const Graph& g, const CheckResult& 
       if (n.stage == "sink") ++readers;
     }
   chunks[chunk_bytes("StageStats", "iox")] += nodes * (loans_per_writer + 1) + readers * 68;
-  // The web monitor reads every Prediction and LoopEvent topic with a queue of 64 as well.
+  // The web monitor reads every Prediction and LoopEvent topic with a queue of 64 as well; the
+  // adapt stage keeps its last 16 LoopEvents for a monitor that attaches later.
   for (const auto& p : local_shm_ports(g, c, host, dds_shm))
-    if (!p.input && (p.type == "Prediction" || p.type == "LoopEvent")) chunks[chunk_bytes(p.type, p.transport)] += 68;
+    if (!p.input && (p.type == "Prediction" || p.type == "LoopEvent"))
+      chunks[chunk_bytes(p.type, p.transport)] += p.type == "LoopEvent" ? 68 + 16 : 68;
   std::vector<runtime::Mempool> pools;
   for (const auto& [size, n] : chunks)
     pools.push_back({size, static_cast<std::uint32_t>(std::clamp<std::uint64_t>(2 * n, 32, 100000))});

@@ -113,6 +113,7 @@ template <class T> bool send(int fd, std::uint32_t kind, std::uint32_t topic, co
       w.topic = watched[i].topic;
       w.backend = runtime::parse_backend(watched[i].transport);
       w.depth = 64;
+      if (watched[i].type == "LoopEvent") w.history = 16;  // the steps before we started (adapt keeps 16)
       if (watched[i].type == "Prediction")
         predictions.emplace_back(static_cast<std::uint32_t>(i), t.subscriber<msg::Prediction>(w));
       else if (watched[i].type == "LoopEvent")

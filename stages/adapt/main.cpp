@@ -148,6 +148,7 @@ void run(Node& node) {
     // A watcher's port: on a node without iceoryx it rides DDS rather than stop the node.
     PortConfig ec = p.port("events");
     if (!p.flag("iox")) ec.backend = Backend::dds;
+    ec.history = 16;  // a watcher that attaches later (myoflow monitor) still sees the last steps
     events_out.emplace(node.transport().publisher<msg::LoopEvent>(ec, node.stage_id()));
     loop.on_event([&](const msg::LoopEvent& e) {
       if (auto m = events_out->loan()) {  // none free: the event is dropped, and counted by the port
