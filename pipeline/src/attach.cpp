@@ -57,7 +57,7 @@ int attach_web_monitor(const Graph& given, const AttachOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   monitor.stop();
-  web.stop();
+  web.finish(board);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   return 0;

@@ -480,10 +480,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
   }
   take(monitor.poll());
   monitor.stop();  // before RouDi: it would SIGTERM the monitor, and wait for it
-  if (web) {
-    web->update({}, board);  // the final state, then no more streams
-    web->stop();
-  }
+  if (web) web->finish(board);  // the final state, then no more streams
   view.draw();     // the final state of every node
   for (const auto& r : nodes)
     if (r.exit_code && *r.exit_code != 0 && r.node->required && g_signal == 0) worst = std::max(worst, *r.exit_code);

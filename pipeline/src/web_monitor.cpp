@@ -336,7 +336,12 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
     fcntl(fd, F_SETFD, FD_CLOEXEC);
   });
   svr.set_payload_max_length(4096);
+  // A connection holds a pool thread while it is kept alive, and a browser opens several: short
+  // keep-alive and a pool well above the streams allowed, so a request never waits for a thread.
   svr.set_keep_alive_max_count(100);
+  svr.set_keep_alive_timeout(1);
+  const std::size_t threads = static_cast<std::size_t>(s.opt.max_clients) + 12;
+  svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   const bool on_loopback = loopback(s.opt.address);
   svr.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     State& st = *s_;
@@ -412,16 +417,18 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
                 return w.stopping || w.seq > *last || w.prediction_seq > *last_prediction;
               });
             }
-            if (w.stopping) {
-              sink.done();
-              return true;
-            }
             for (const auto& item : w.history)
               if (item.seq > *last) out += "event: " + item.event + "\ndata: " + item.data + "\n\n";
             *last = w.seq;
             if (w.prediction_seq > *last_prediction) {
               out += "event: prediction\ndata: " + w.prediction_json + "\n\n";
               *last_prediction = w.prediction_seq;
+            }
+            if (w.stopping) {  // what is left, then the end: the page keeps the last state
+              out += "event: end\ndata: {}\n\n";
+              sink.write(out.data(), out.size());
+              sink.done();
+              return true;
             }
           }
           if (out.empty()) out = ": idle\n\n";  // a comment: the connection is alive
@@ -534,6 +541,13 @@ void WebMonitor::update(const Polled& p, const StatusBoard& board) {
     }
     s.push("status", std::move(json));
   }
+}
+
+void WebMonitor::finish(const StatusBoard& board) {
+  State& s = *s_;
+  s.next_status_ns = 0;  // the final state goes out now, whatever the period
+  update({}, board);
+  stop();
 }
 
 void WebMonitor::stop() {

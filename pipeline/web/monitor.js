@@ -356,6 +356,11 @@ function connect() {
   es.addEventListener("status", (m) => showStatus(JSON.parse(m.data)));
   es.addEventListener("prediction", (m) => showPredictions(JSON.parse(m.data)));
   es.addEventListener("loop", (m) => addEvent(JSON.parse(m.data)));
+  es.addEventListener("end", () => {
+    es.close();  // no reconnection: what the page shows is the graph's last state
+    conn.textContent = "the graph has ended; this is its last state";
+    conn.setAttribute("data-state", "ended");
+  });
 }
 
 const hash = new URLSearchParams(location.hash.slice(1));

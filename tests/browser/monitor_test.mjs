@@ -98,6 +98,27 @@ try {
   check(edgeCells.every(([t, shm, q]) => t === "iox" && shm === "yes, loaned" && /^(drop-oldest|block), \d+ deep$/.test(q)),
         `each edge shows its transport, shared memory and loans, and its queue (${edgeCells[0].join(" / ")})`);
 
+  // Actions need the token: without it, and with a wrong one, they are refused. First, while the
+  // graph surely runs (an action on a graph that has ended has nothing to ask).
+  const refused = await page.evaluate(async () => {
+    const a = await fetch("/api/adapt-now", { method: "POST" });
+    const b = await fetch("/api/adapt-now", { method: "POST", headers: { Authorization: "Bearer 0000" } });
+    return [a.status, b.status, (await a.json()).error];
+  });
+  check(refused[0] === 401 && refused[1] === 403, `an action without the token is refused (${refused[0]}, ${refused[1]}: ${refused[2]})`);
+  await page.$eval("#token", (e) => (e.value = ""));
+  await page.click("#adapt-now");
+  const button = await until("the button's answer", 15000, () => page.evaluate(() => document.getElementById("action-result").dataset.status));
+  check(button === "401", `the page's own button without the token is refused (${button})`);
+  await page.$eval("#token", (e, t) => (e.value = t), token);
+  await page.click("#adapt-now");
+  const granted = await until("the button's answer", 15000, async () => {
+    const s = await page.evaluate(() => document.getElementById("action-result").dataset.status);
+    return s === "202" ? s : null;
+  });
+  check(granted === "202", "with the token, adapt now is accepted");
+  const other = await page.evaluate(async () => [(await fetch("/nowhere")).status, (await fetch("/api/graph", { method: "DELETE" })).status]);
+  check(other[0] === 404 && other[1] === 405, `a bad request gets a 4xx (${other.join(", ")})`);
   // The rates and the latency charts move: points are added as the seconds pass, with values.
   const points = () => page.evaluate(() => Object.fromEntries(["chart-rate", "chart-compute", "chart-hops"].map((id) => {
     const d = document.getElementById(id);
@@ -144,32 +165,20 @@ try {
   const accuracy = await page.evaluate(() => document.querySelectorAll("#accuracy tbody tr").length);
   check(accuracy >= 1, "served against static accuracy per session is shown");
 
-  // Actions need the token: without it, and with a wrong one, they are refused.
-  const refused = await page.evaluate(async () => {
-    const a = await fetch("/api/adapt-now", { method: "POST" });
-    const b = await fetch("/api/adapt-now", { method: "POST", headers: { Authorization: "Bearer 0000" } });
-    return [a.status, b.status, (await a.json()).error];
-  });
-  check(refused[0] === 401 && refused[1] === 403, `an action without the token is refused (${refused[0]}, ${refused[1]}: ${refused[2]})`);
-  await page.$eval("#token", (e) => (e.value = ""));
-  await page.click("#adapt-now");
-  const button = await until("the button's answer", 5000, () => page.evaluate(() => document.getElementById("action-result").dataset.status));
-  check(button === "401", `the page's own button without the token is refused (${button})`);
-  await page.$eval("#token", (e, t) => (e.value = t), token);
-  await page.click("#adapt-now");
-  const granted = await until("the button's answer", 5000, async () => {
-    const s = await page.evaluate(() => document.getElementById("action-result").dataset.status);
-    return s === "202" ? s : null;
-  });
-  check(granted === "202", "with the token, adapt now is accepted");
-  const other = await page.evaluate(async () => [(await fetch("/nowhere")).status, (await fetch("/api/graph", { method: "DELETE" })).status]);
-  check(other[0] === 404 && other[1] === 405, `a bad request gets a 4xx (${other.join(", ")})`);
   check(pageErrors.length === 0, `the page raised no error${pageErrors.length ? ": " + pageErrors.join("; ") : ""}`);
 
   // The screenshot (docs/operating.md shows it): once the charts hold 20 s, or at the stream's end.
   await until("20 s of charts", 40000, async () => ended !== null || (await points())["chart-rate"].points >= 20);
   await page.screenshot({ path: path.join(out, "monitor.png"), fullPage: true });
   console.log(`screenshot ${path.join(out, "monitor.png")}`);
+
+  // When the graph ends, the page says so and keeps its last state.
+  await until("the demo's end", 240000, () => ended !== null);
+  const conn = await until("the page's end", 10000, () =>
+    page.evaluate(() => (document.getElementById("conn").dataset.state === "ended" ? document.getElementById("conn").textContent : null)));
+  check(conn !== null, `the page says the graph has ended (${conn})`);
+  const kept = await page.evaluate(() => document.querySelectorAll("#nodes tbody tr[data-node]").length);
+  check(kept === ids.length, "and still shows every node");
 } catch (e) {
   failures.push(String(e && e.stack ? e.stack : e));
   console.error(e);

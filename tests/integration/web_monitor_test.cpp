@@ -144,7 +144,21 @@ TEST_CASE("with --web the launcher serves the graph live on loopback, refuses wh
   REQUIRE(mcode.has_value());
   CHECK_MESSAGE(*mcode == 0, myoflow::test::text_of(mo.stderr_path));
 
+  // A page connected when the graph ends gets the final status, then "end".
+  std::string last;
+  std::thread reader([&] {
+    httplib::Client r("127.0.0.1", port);
+    r.set_read_timeout(30);
+    r.Get("/api/stream", [&](const char* data, std::size_t n) {
+      last.append(data, n);
+      return true;
+    });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   launch.signal(SIGTERM);
+  reader.join();
+  CHECK(last.find("event: end\ndata: {}") != std::string::npos);
+  CHECK(last.find("\"state\":\"exited\"") != std::string::npos);  // the final status, every node ended
   const auto code = launch.wait(60);
   REQUIRE(code.has_value());
   CHECK_MESSAGE(*code == 0, myoflow::test::text_of(lo.stderr_path));

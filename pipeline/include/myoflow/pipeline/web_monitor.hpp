@@ -9,7 +9,8 @@
 //   GET  /api/graph      nodes and edges as the graph defines them (JSON)
 //   GET  /api/state      the latest status snapshot (JSON)
 //   GET  /api/stream     Server-Sent Events: "graph" and the history so far at connect, then
-//                        "status" once a second, "prediction" up to 10 times a second, "loop" per event
+//                        "status" once a second, "prediction" up to 10 times a second, "loop" per
+//                        event, and "end" when the graph has ended
 //   POST /api/adapt-now  asks every adapt node for an adaptation (writes <store>/adapt.now);
 //                        needs "Authorization: Bearer <token>"
 //
@@ -58,6 +59,8 @@ class WebMonitor {
   /// What the StatusMonitor forwarded (after board.update() took the stats) and the board's
   /// state. Call it every loop turn; a status snapshot goes out once a second.
   void update(const Polled& p, const StatusBoard& board);
+  /// The board's final state to every page, then "end" (the page keeps what it shows) and stop().
+  void finish(const StatusBoard& board);
   /// Ends every stream and stops serving (also on destruction).
   void stop();
 
