@@ -22,12 +22,7 @@ void on_stop(int sig) { g_stop = sig; }
 }  // namespace
 
 int attach_web_monitor(const Graph& given, const AttachOptions& o) {
-  const CheckResult checked = check_graph(given, o.bin_dir);
-  if (!checked.ok()) {
-    std::string all;
-    for (const auto& d : checked.errors) all += "\n  " + d.text();
-    throw Error(Exit::usage, "graph {} does not check:{}", given.file, all);
-  }
+  const CheckResult checked = checked_graph(given, o.bin_dir);
   const Graph g = substituted(given);
   const std::string host = choose_host(g, o.host);
   if (!runtime::roudi_running())

@@ -234,6 +234,16 @@ CheckResult check_with(const Graph& given, const std::string& known,
 
 }  // namespace
 
+CheckResult checked_graph(const Graph& g, const std::string& bin_dir) {
+  CheckResult checked = check_graph(g, bin_dir);
+  if (!checked.ok()) {
+    std::string all;
+    for (const auto& d : checked.errors) all += "\n  " + d.text();
+    throw Error(Exit::usage, "graph {} does not check:{}", g.file, all);
+  }
+  return checked;
+}
+
 CheckResult check_graph(const Graph& g, const std::string& bin_dir) {
   const auto available = find_stages(bin_dir);
   std::string known;

@@ -223,12 +223,7 @@ std::string choose_host(const Graph& g, const std::string& wanted) {
 }
 
 int launch(const Graph& given, const LaunchOptions& o) {
-  const CheckResult checked = check_graph(given, o.bin_dir);
-  if (!checked.ok()) {
-    std::string all;
-    for (const auto& d : checked.errors) all += "\n  " + d.text();
-    throw Error(Exit::usage, "graph {} does not check:{}", given.file, all);
-  }
+  const CheckResult checked = checked_graph(given, o.bin_dir);
   const Graph g = substituted(given);  // ${data_dir} in the parameters, as checked
   const std::string host = choose_host(g, o.host);
   std::optional<WebOptions> web_options;  // a bad --web address is refused before anything starts

@@ -392,12 +392,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   if (o.duration_s > 0) set_param(ingest_node, "duration_s", fmt::format("{}", o.duration_s));
   if (!o.rate.empty()) set_param(ingest_node, "pace", pace_of(o.rate));
   const std::string bin = executable_dir();
-  const pipeline::CheckResult checked = pipeline::check_graph(g, bin);
-  if (!checked.ok()) {
-    std::string all;
-    for (const auto& d : checked.errors) all += "\n  " + d.text();
-    throw Error(Exit::usage, "graph {} does not check:{}", o.graph, all);
-  }
+  const pipeline::CheckResult checked = pipeline::checked_graph(g, bin);
   const pipeline::Graph resolved = pipeline::substituted(g);
   const pipeline::Node* ingest_resolved = nullptr;
   for (const auto& n : resolved.nodes)

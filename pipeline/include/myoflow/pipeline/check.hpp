@@ -73,6 +73,8 @@ struct CheckResult {
 
 /// Checks g against the stage executables in bin_dir.
 CheckResult check_graph(const Graph& g, const std::string& bin_dir);
+/// The same, for a graph about to run: throws Error(usage) naming every problem if it does not check.
+CheckResult checked_graph(const Graph& g, const std::string& bin_dir);
 /// The same checks against the stages given (stage name -> description), starting no process;
 /// a stage not in the map is unknown. For tests and the fuzz target.
 CheckResult check_graph(const Graph& g, const std::map<std::string, StageInfo>& stages);
