@@ -2,15 +2,9 @@
 
 #include <doctest/doctest.h>
 
-using namespace myoflow;
+#include "../support/occurrences.hpp"
 
-namespace {
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
-}  // namespace
+using namespace myoflow;
 
 TEST_SUITE("plot.bars") {
 
@@ -19,7 +13,7 @@ TEST_CASE("a bar chart draws one bar per row and series with a value, labelled, 
                                  {{"filter & block", {0.6, 2.5}}, {"tsd", {33.7, 0.0}}, {"sampen", {155.0, 900.0}}});
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
   CHECK(svg.find("</svg>") != std::string::npos);
-  CHECK(count(svg, "<rect x=") == 2 + 5);  // two legend keys, five bars (tsd's p99 of 0 draws none)
+  CHECK(test::occurrences(svg, "<rect x=") == 2 + 5);  // two legend keys, five bars (tsd's p99 of 0 draws none)
   CHECK(svg.find("compute &lt;per call&gt;") != std::string::npos);
   CHECK(svg.find("filter &amp; block") != std::string::npos);
   CHECK(svg.find(">0.1 µs<") != std::string::npos);  // 0.6 µs -> from the 0.1 µs decade
@@ -31,7 +25,7 @@ TEST_CASE("a bar chart draws one bar per row and series with a value, labelled, 
 TEST_CASE("a bar chart of no values is still a valid document") {
   const auto svg = plot::bar_svg("empty", {"p50"}, {{"nothing", {0.0}}});
   CHECK(svg.find("</svg>") != std::string::npos);
-  CHECK(count(svg, "<rect x=") == 1);  // the legend key only
+  CHECK(test::occurrences(svg, "<rect x=") == 1);  // the legend key only
 }
 
 }

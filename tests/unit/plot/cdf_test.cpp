@@ -2,16 +2,13 @@
 
 #include <doctest/doctest.h>
 
+#include "../support/occurrences.hpp"
+
 #include <numeric>
 
 using namespace myoflow;
 
 namespace {
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
 std::vector<std::int64_t> range_ns(std::int64_t from, std::int64_t to, std::int64_t step) {
   std::vector<std::int64_t> v;
   for (std::int64_t x = from; x <= to; x += step) v.push_back(x);
@@ -50,9 +47,9 @@ TEST_CASE("an SVG document with a curve and a legend entry per series, dashed wh
   const std::string svg = plot::cdf_svg("latency <graph>", {compute, hops});
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
   CHECK(svg.find("</svg>\n") == svg.size() - 7);
-  CHECK(count(svg, "<path ") == 3);
-  CHECK(count(svg, "<g class=\"panel\">") == 2);
-  CHECK(count(svg, "stroke-dasharray=\"6,3\"") == 2);  // the dashed curve and its legend sample
+  CHECK(test::occurrences(svg, "<path ") == 3);
+  CHECK(test::occurrences(svg, "<g class=\"panel\">") == 2);
+  CHECK(test::occurrences(svg, "stroke-dasharray=\"6,3\"") == 2);  // the dashed curve and its legend sample
   CHECK(svg.find("latency &lt;graph&gt;") != std::string::npos);  // text is escaped
   CHECK(svg.find("ingest -&gt; filter (100000)") != std::string::npos);
   CHECK(svg.find("1 µs") != std::string::npos);
@@ -60,7 +57,7 @@ TEST_CASE("an SVG document with a curve and a legend entry per series, dashed wh
   // 100,000 values are drawn with at most a few points per pixel column, not one per value.
   const auto start = svg.find("<path d=\"M", svg.find("hops &amp; end to end"));
   const auto end = svg.find('"', start + 9);
-  CHECK(count(svg.substr(start, end - start), " L") < 2'000);
+  CHECK(test::occurrences(svg.substr(start, end - start), " L") < 2'000);
 }
 
 TEST_CASE("the step CDF climbs from 0 to 1 over the plot") {

@@ -5,20 +5,14 @@
 #include <cmath>
 #include <regex>
 
+#include "../support/occurrences.hpp"
+
 #include "myoflow/plot/columns.hpp"
 #include "myoflow/plot/confusion.hpp"
 #include "myoflow/plot/lines.hpp"
 #include "myoflow/plot/svg.hpp"
 
 using namespace myoflow;
-
-namespace {
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
-}  // namespace
 
 TEST_SUITE("plot.figures") {
 
@@ -40,8 +34,8 @@ TEST_CASE("a line chart has a marker per finite value, a path per series, axes w
                                   {{"none", {50, 55, 60}, true}, {"scadann & co", {70, NAN, 75}, false}});
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
   CHECK(svg.find("</svg>") != std::string::npos);
-  CHECK(count(svg, "<circle") == 5);  // the NaN draws none
-  CHECK(count(svg, "<path") == 2);
+  CHECK(test::occurrences(svg, "<circle") == 5);  // the NaN draws none
+  CHECK(test::occurrences(svg, "<path") == 2);
   CHECK(svg.find("accuracy &lt;per day&gt;") != std::string::npos);
   CHECK(svg.find("scadann &amp; co") != std::string::npos);
   CHECK(svg.find(">test accuracy (%)<") != std::string::npos);
@@ -68,7 +62,7 @@ TEST_CASE("columns go up for a gain and down for a loss, from the zero line") {
 TEST_CASE("a confusion matrix labels each cell with its share of the true class") {
   // True 0: 3 right, 1 as class 1; true 1: all 2 right.
   const auto svg = plot::confusion_svg("cm", {"0", "1"}, {3, 1, 0, 2});
-  CHECK(count(svg, "<title>true ") == 4);
+  CHECK(test::occurrences(svg, "<title>true ") == 4);
   CHECK(svg.find("true 0, predicted 0: 3 windows (75.0 %)") != std::string::npos);
   CHECK(svg.find("true 0, predicted 1: 1 windows (25.0 %)") != std::string::npos);
   CHECK(svg.find("true 1, predicted 1: 2 windows (100.0 %)") != std::string::npos);
