@@ -11,7 +11,6 @@
 // myoflow-bench-pingpong prints (shm= and loan= as Cyclone reports them); pong writes "ready\n"
 // to fd 3 when MYOFLOW_READY_FD is set, and ends on SIGTERM.
 
-#include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -24,38 +23,7 @@
 #include <dds/ddsc/dds_loan_api.h>
 
 #include "raw_dds.h"
-
-// The stamp every type starts with (the generated structs all begin with these three fields).
-typedef struct {
-  uint64_t round;
-  int64_t t_sent_ns;
-  int64_t t_reply_ns;
-} Stamp;
-
-static volatile sig_atomic_t stop_requested = 0;
-static void on_signal(int sig) {
-  (void)sig;
-  stop_requested = 1;
-}
-
-static int64_t now_ns(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
-
-static int by_value(const void* a, const void* b) {
-  const int64_t x = *(const int64_t*)a, y = *(const int64_t*)b;
-  return (x > y) - (x < y);
-}
-
-static int64_t quantile(const int64_t* v, size_t n, double q) {
-  if (n == 0) return 0;
-  size_t k = (size_t)ceil(q * (double)n - 1e-9);
-  if (k < 1) k = 1;
-  if (k > n) k = n;
-  return v[k - 1];
-}
+#include "raw_peer.h"
 
 static int fail(const char* what, dds_return_t rc) {
   fprintf(stderr, "myoflow-bench-raw-dds: %s failed: %s\n", what, dds_strretcode(rc < 0 ? -rc : rc));
@@ -139,7 +107,7 @@ static int ping(const dds_topic_descriptor_t* ping_type, size_t bytes, size_t co
   const int64_t period = (int64_t)(1e9 / rate_hz);
   int64_t next = now_ns();
   for (size_t i = 0; !stop_requested && i < count + warmup; ++i) {
-    const struct timespec at = {(time_t)(next / 1000000000), (long)(next % 1000000000)};
+    const struct timespec at = span(next);
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL);
     next += period;
     void* sample = NULL;
@@ -176,15 +144,8 @@ static int ping(const dds_topic_descriptor_t* ping_type, size_t bytes, size_t co
     }
     if (!answered && i >= warmup) ++lost;
   }
-  qsort(one_way, got, sizeof *one_way, by_value);
-  qsort(rtt, got, sizeof *rtt, by_value);
-  printf("received=%zu lost=%zu one_way_p50_ns=%lld one_way_p90_ns=%lld one_way_p99_ns=%lld one_way_max_ns=%lld "
-         "rtt_p50_ns=%lld rtt_p99_ns=%lld rtt_max_ns=%lld shm=%d loan=%d\n",
-         got, lost, (long long)quantile(one_way, got, 0.5), (long long)quantile(one_way, got, 0.9),
-         (long long)quantile(one_way, got, 0.99), (long long)(got ? one_way[got - 1] : 0),
-         (long long)quantile(rtt, got, 0.5), (long long)quantile(rtt, got, 0.99), (long long)(got ? rtt[got - 1] : 0),
-         dds_is_shared_memory_available(e.writer) ? 1 : 0, dds_is_loan_available(e.writer) ? 1 : 0);
-  fflush(stdout);
+  print_results(one_way, rtt, got, lost, dds_is_shared_memory_available(e.writer) ? 1 : 0,
+                dds_is_loan_available(e.writer) ? 1 : 0);
   free(one_way);
   free(rtt);
   dds_delete(e.participant);

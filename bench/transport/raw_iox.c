@@ -10,8 +10,6 @@
 // ping prints the key=value line myoflow-bench-pingpong prints; pong writes "ready\n" to fd 3
 // when MYOFLOW_READY_FD is set, and ends on SIGTERM.
 
-#include <errno.h>
-#include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -24,45 +22,7 @@
 #include "iceoryx_binding_c/runtime.h"
 #include "iceoryx_binding_c/subscriber.h"
 #include "iceoryx_binding_c/wait_set.h"
-
-// What travels at the start of every chunk; the rest of the chunk is payload.
-typedef struct {
-  uint64_t round;
-  int64_t t_sent_ns;
-  int64_t t_reply_ns;
-} Stamp;
-
-static volatile sig_atomic_t stop_requested = 0;
-static void on_signal(int sig) {
-  (void)sig;
-  stop_requested = 1;
-}
-
-static int64_t now_ns(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
-
-static struct timespec span(int64_t ns) {
-  if (ns < 0) ns = 0;
-  struct timespec ts = {(time_t)(ns / 1000000000), (long)(ns % 1000000000)};
-  return ts;
-}
-
-static int by_value(const void* a, const void* b) {
-  const int64_t x = *(const int64_t*)a, y = *(const int64_t*)b;
-  return (x > y) - (x < y);
-}
-
-// Nearest rank, as myoflow's quantiles: the smallest value with at least q of them at or below it.
-static int64_t quantile(int64_t* v, size_t n, double q) {
-  if (n == 0) return 0;
-  size_t k = (size_t)ceil(q * (double)n - 1e-9);
-  if (k < 1) k = 1;
-  if (k > n) k = n;
-  return v[k - 1];
-}
+#include "raw_peer.h"
 
 static iox_pub_t make_pub(iox_pub_storage_t* storage, const char* topic) {
   iox_pub_options_t o;
@@ -172,14 +132,7 @@ static int ping(uint32_t bytes, size_t count, size_t warmup, double rate_hz) {
     }
     if (!answered && i >= warmup) ++lost;
   }
-  qsort(one_way, got, sizeof *one_way, by_value);
-  qsort(rtt, got, sizeof *rtt, by_value);
-  printf("received=%zu lost=%zu one_way_p50_ns=%lld one_way_p90_ns=%lld one_way_p99_ns=%lld one_way_max_ns=%lld "
-         "rtt_p50_ns=%lld rtt_p99_ns=%lld rtt_max_ns=%lld shm=1 loan=1\n",
-         got, lost, (long long)quantile(one_way, got, 0.5), (long long)quantile(one_way, got, 0.9),
-         (long long)quantile(one_way, got, 0.99), (long long)(got ? one_way[got - 1] : 0),
-         (long long)quantile(rtt, got, 0.5), (long long)quantile(rtt, got, 0.99), (long long)(got ? rtt[got - 1] : 0));
-  fflush(stdout);
+  print_results(one_way, rtt, got, lost, 1, 1);
   free(one_way);
   free(rtt);
   iox_ws_detach_subscriber_state(ws, in, SubscriberState_HAS_DATA);
