@@ -62,8 +62,22 @@ StageInfo parse_description(const std::string& text, const std::string& executab
     if (f.size() >= 3 && f[0] == "stage") {
       info.name = f[1];
       info.summary = f[2];
-    } else if (f.size() >= 7 && f[0] == "param") {
-      info.params.push_back({f[1], dash(f[2]), f[6], f[3] == "1", dash(f[4]), dash(f[5])});
+    } else if (f.size() == 9 && f[0] == "param") {
+      runtime::ParamSpec s(f[1], dash(f[2]), f[8], f[3] == "1");
+      s.port_direction = dash(f[4]);
+      s.port_type = dash(f[5]);
+      bool kind_known = false;
+      for (auto k : {runtime::ParamKind::text, runtime::ParamKind::integer, runtime::ParamKind::real,
+                     runtime::ParamKind::flag, runtime::ParamKind::choice})
+        if (f[6] == runtime::kind_name(k)) s.kind = k, kind_known = true;
+      if (!kind_known || (f[7] != "-" && !runtime::Range::parse(f[7], s.range)))
+        throw Error(Exit::config, "{} --describe: parameter {} has kind '{}' and range '{}', which this tool does not "
+                    "read: are the stage and the tool from one build?", executable, f[1], f[6], f[7]);
+      info.params.push_back(std::move(s));
+    } else if (f.size() == 4 && f[0] == "choice" && !info.params.empty() && info.params.back().key == f[1]) {
+      info.params.back().choices.push_back({f[2], f[3]});
+    } else if (!line.empty()) {
+      throw Error(Exit::config, "{} --describe printed a line this tool does not read: '{}'", executable, line);
     }
   }
   if (info.name.empty()) throw Error(Exit::config, "{} --describe printed no stage description", executable);
@@ -122,9 +136,11 @@ CheckResult check_with(const Graph& given, const std::string& known,
     for (const auto& p : n.params) {
       if (p.key == "name" || p.key == "stage_id") {
         error(p.place, fmt::format("node '{}': {} is set by the launcher from the graph; remove it", n.id, p.key));
-      } else if (info.param(p.key) == nullptr) {
+      } else if (const StageParam* sp = info.param(p.key); sp == nullptr) {
         error(p.place, fmt::format("node '{}': stage '{}' has no parameter '{}' (see {} --help)", n.id, n.stage, p.key,
                                    info.name));
+      } else if (const auto problem = runtime::value_problem(*sp, p.value); !problem.empty()) {
+        error(p.place, fmt::format("node '{}': {}={} {}", n.id, p.key, p.value, problem));
       }
     }
     for (const auto& sp : info.params)
@@ -152,14 +168,11 @@ CheckResult check_with(const Graph& given, const std::string& known,
       Port port{n.id, sp.key, value(n, info, sp.key), sp.port_type, value(n, info, sp.key + ".transport"),
                 value(n, info, sp.key + ".overflow"), 16, n.param(sp.key) ? n.param(sp.key)->place : n.place};
       if (port.type.rfind('$', 0) == 0) port.type = value(n, info, port.type.substr(1));
-      const std::string depth = value(n, info, sp.key + ".depth");
       try {
-        port.depth = std::stoi(depth);
+        port.depth = std::stoi(value(n, info, sp.key + ".depth"));  // its kind and range are checked above
       } catch (...) {
-        port.depth = -1;
+        port.depth = 16;
       }
-      if (port.depth < 1 || port.depth > 256)
-        error(port.place, fmt::format("node '{}': {}.depth={} is outside 1..256", n.id, sp.key, depth));
       if (port.transport == "dds" && port.overflow == "block")
         error(port.place, fmt::format("node '{}': {} uses overflow=block over dds, which Cyclone cannot honour over "
                                       "shared memory; use transport iox for a blocking edge",

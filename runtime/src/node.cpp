@@ -40,9 +40,7 @@ Transport::Options transport_options(const Params& p, const std::string& name) {
   Transport::Options o;
   o.runtime_name = fmt::format("myoflow_{}_{}", name, getpid());  // unique even across respawns
   o.iox = p.flag("iox");
-  const auto domain = p.integer("dds_domain");
-  if (domain < 0 || domain > 230) throw Error(Exit::usage, "dds_domain={} is outside 0..230", domain);
-  o.dds_domain = static_cast<std::uint32_t>(domain);
+  o.dds_domain = static_cast<std::uint32_t>(p.integer("dds_domain"));  // its spec holds it to 0..230
   o.roudi_wait_s = p.real("roudi_wait_s");
   return o;
 }
@@ -58,13 +56,17 @@ std::vector<ParamSpec> all_specs(std::string_view stage, const std::vector<Param
 std::vector<ParamSpec> node_params(std::string_view stage) {
   return {
       {"name", std::string(stage), "node id in the graph: log lines, StageStats, iceoryx runtime name"},
-      {"stage_id", "1", "number of this node in traces (1..65535), unique in the graph"},
-      {"iox", "true", "connect to RouDi (iceoryx); false for a node that uses only DDS over the network"},
-      {"dds_domain", "0", "Cyclone DDS domain id"},
-      {"roudi_wait_s", "10", "seconds to wait for RouDi before exiting with code 69"},
+      ParamSpec::integer("stage_id", 1, Range::closed(1, 65535), "number of this node in traces, unique in the graph"),
+      ParamSpec::flag("iox", true, "connect to RouDi (iceoryx); false for a node that uses only DDS over the network"),
+      // Cyclone derives UDP ports from the domain id; 230 is the highest its port mapping allows.
+      ParamSpec::integer("dds_domain", 0, Range::closed(0, 230), "Cyclone DDS domain id"),
+      ParamSpec::real("roudi_wait_s", 10, Range::at_least(0), "seconds to wait for RouDi before exiting with code 69"),
       {"stats", "stats", "topic for StageStats once a second; empty: none"},
-      {"log", "info", "log level: error, warn, info, debug"},
-      {"log_format", "text", "log format: text or json (one object per line)"},
+      ParamSpec::choice("log", "info",
+                        {{"error", "errors only"}, {"warn", "and warnings"}, {"info", "and progress"}, {"debug", "everything"}},
+                        "log level"),
+      ParamSpec::choice("log_format", "text",
+                        {{"text", "one readable line per message"}, {"json", "one JSON object per line"}}, "log format"),
   };
 }
 
@@ -76,11 +78,7 @@ Node::SignalMask::SignalMask() {
 Node::Node(std::string_view stage, const std::vector<ParamSpec>& stage_specs, const std::vector<std::string>& words)
     : params_(Params::parse(all_specs(stage, stage_specs), words)),
       name_(params_.str("name")),
-      stage_id_([&] {
-        const auto id = params_.integer("stage_id");
-        if (id < 1 || id > 65535) throw Error(Exit::usage, "stage_id={} is outside 1..65535", id);
-        return static_cast<std::uint16_t>(id);
-      }()),
+      stage_id_(static_cast<std::uint16_t>(params_.integer("stage_id"))),  // its spec holds it to 1..65535
       mask_(),
       transport_(transport_options(params_, name_)) {
   signal_thread_ = std::thread([this] {

@@ -21,6 +21,7 @@
 
 #include "myoflow/adapt/online_loop.hpp"
 #include "myoflow/adapt/policy.hpp"
+#include "myoflow/adapt/registry.hpp"
 #include "myoflow/adapt/session_tracker.hpp"
 #include "myoflow/model/update.hpp"
 #include "myoflow/runtime/clock.hpp"
@@ -31,6 +32,14 @@ using namespace myoflow;
 using namespace myoflow::runtime;
 
 namespace {
+
+// The registry's methods (adapt/registry.hpp), so that a graph naming another is refused by
+// `myoflow graph check`.
+std::vector<ParamChoice> method_choices() {
+  std::vector<ParamChoice> c;
+  for (const adapt::Method& m : adapt::methods()) c.push_back({std::string(m.name), std::string(m.description)});
+  return c;
+}
 
 std::vector<ParamSpec> specs() {
   auto s = port_params("features", "features", "input topic of FeatureFrames (the session's windows)", "in", "FeatureFrame");
@@ -43,47 +52,67 @@ std::vector<ParamSpec> specs() {
   s.insert(s.end(), {
       {"source", "", "labelled source data: a folder written by myoflow extract (<set>.npy, labels.npy, windows.npy)", true},
       {"model_file", "", "the model in service at the start (its optimiser state <model>.adam is used if there)", true},
-      {"allow_untrusted_model", "false",
-       "load model_file and the store's models even where another user could have written them (docs/reliability.md)"},
+      ParamSpec::flag("allow_untrusted_model", false,
+                      "load model_file and the store's models even where another user could have written them "
+                      "(docs/reliability.md)"),
       {"store", "adapt-store", "directory of the session store, accepted models (models/) and rejected ones (rejected/)"},
-      {"store_max_bytes", "0", "quota of the session store file; 0 = none (a full disk is reported the same way)"},
-      {"method", "scadann-bn", "adaptation, every one from model_file: a method of adapt/registry.hpp (myoflow adapt "
-                               "--help lists them); scadann-bn: SCADANN with the heuristic's lengths from the calibration "
-                               "session and the session's batch-norm statistics (docs/adaptation.md); scadann: the "
-                               "lengths below"},
+      ParamSpec::integer("store_max_bytes", 0, Range::at_least(0),
+                         "quota of the session store file; 0 = none (a full disk is reported the same way)"),
+      ParamSpec::choice("method", "scadann-bn", method_choices(),
+                        "adaptation, every one from model_file (docs/adaptation.md; myoflow adapt --help)"),
       {"policy", "start:20,every:30", "within the served session: start:<s>,every:<s> or every:<s> (seconds of its data); "
                                       "end (at end of stream); command (<store>/adapt.now appears); session (at the end "
                                       "of each session, served on the next: for comparison)"},
-      {"first_response_s", "5", "seconds of a new session's data before the first response (the calibration model "
-                                "with batch-norm statistics of the session); 0 = none"},
-      {"detect_sessions", "auto", "detect a new donning without a new session id (adapt/session_detector.hpp): the "
-                                  "input statistics shift, and it counts as a new session. auto: while the stream's "
-                                  "session id is 0 (a source that names none); true: always; false: never"},
-      {"reset_on_session", "true", "at a new session, serve the calibration model again until the first response"},
-      {"hold_out", "0.2", "newest share of the session's windows kept from the method as the guard's evidence"},
-      {"bn_shrinkage", "true", "shrink a short session's batch-norm statistics towards the calibration's (false: AdaBN)"},
-      {"target_bn", "true", "re-estimate a trained candidate's batch-norm statistics on the session"},
-      {"min_windows", "100", "fewest session windows to adapt on"},
-      {"max_epochs", "0", "epochs per training phase; 0 = the method's default"},
-      {"patience", "0", "early-stopping patience; 0 = the method's default"},
-      {"seed", "1", "seed of the adaptation and of the source validation split"},
-      {"nice", "10", "nice increment of the training thread (lower CPU priority than the live path)"},
-      {"guard_max_drop", "0.05", "source validation accuracy may drop by at most this (absolute) below the served model "
-                                 "and below the starting model (model_file)"},
-      {"guard_start_bound", "true", "also bound the drop against the starting model (false: only against the served one)"},
-      {"guard_min_agreement", "0.5", "the candidate must agree with at least this share of the kept pseudo-labels"},
-      {"guard_min_class_ratio", "0.5", "it must predict at least this share of the classes the current model predicts"},
-      {"guard_max_stability_drop", "1", "on the held-out session windows, the share the stability heuristic keeps "
-                                           "may fall by at most this below the served model's (1: measured, not used; docs/selfcal.md)"},
-      {"guard_max_prior_increase", "0", "and the distance of the predicted class shares to the calibration prior "
-                                          "(total variation) may grow by at most this"},
-      {"guard_val_fraction", "0.1", "share of the source held out (never trained on) for the guard"},
-      {"threshold", "0.65", "scadann: stability threshold of its own relabelling (0.85 for 7 classes)"},
-      {"window_s", "1.5", "scadann: stability window of its own relabelling"},
-      {"max_unstable_s", "2", "scadann: longest instability its relabelling keeps"},
-      {"look_back_s", "0.5", "scadann: look-back of its relabelling"},
-      {"end_wait_s", "5", "after the features' end of stream, wait this long for the other inputs' ends"},
-      {"fault", "none", "test hook: none, bad_model (every candidate is broken), bad_first (the session's first one is)"},
+      ParamSpec::real("first_response_s", 5, Range::at_least(0),
+                      "seconds of a new session's data before the first response (the calibration model with "
+                      "batch-norm statistics of the session); 0 = none"),
+      ParamSpec::choice("detect_sessions", "auto",
+                        {{"auto", "while the stream's session id is 0 (a source that names none)"},
+                         {"true", "always"},
+                         {"false", "never"}},
+                        "detect a new donning without a new session id (adapt/session_detector.hpp): the input "
+                        "statistics shift, and it counts as a new session"),
+      ParamSpec::flag("reset_on_session", true, "at a new session, serve the calibration model again until the first response"),
+      ParamSpec::real("hold_out", 0.2, Range{0, 1, false, true},
+                      "newest share of the session's windows kept from the method as the guard's evidence"),
+      ParamSpec::flag("bn_shrinkage", true,
+                      "shrink a short session's batch-norm statistics towards the calibration's (false: AdaBN)"),
+      ParamSpec::flag("target_bn", true, "re-estimate a trained candidate's batch-norm statistics on the session"),
+      ParamSpec::integer("min_windows", 100, Range::at_least(1), "fewest session windows to adapt on"),
+      ParamSpec::integer("max_epochs", 0, Range::at_least(0), "epochs per training phase; 0 = the method's default"),
+      ParamSpec::integer("patience", 0, Range::at_least(0), "early-stopping patience; 0 = the method's default"),
+      ParamSpec::integer("seed", 1, Range::at_least(0), "seed of the adaptation and of the source validation split"),
+      ParamSpec::integer("nice", 10, Range::closed(0, 19),
+                         "nice increment of the training thread (lower CPU priority than the live path)"),
+      ParamSpec::real("guard_max_drop", 0.05, Range::closed(0, 1),
+                      "source validation accuracy may drop by at most this (absolute) below the served model and below "
+                      "the starting model (model_file)"),
+      ParamSpec::flag("guard_start_bound", true,
+                      "also bound the drop against the starting model (false: only against the served one)"),
+      ParamSpec::real("guard_min_agreement", 0.5, Range::closed(0, 1),
+                      "the candidate must agree with at least this share of the kept pseudo-labels"),
+      ParamSpec::real("guard_min_class_ratio", 0.5, Range::closed(0, 1),
+                      "it must predict at least this share of the classes the current model predicts"),
+      ParamSpec::real("guard_max_stability_drop", 1, Range::closed(0, 1),
+                      "on the held-out session windows, the share the stability heuristic keeps may fall by at most "
+                      "this below the served model's (1: measured, not used; docs/selfcal.md)"),
+      ParamSpec::real("guard_max_prior_increase", 0, Range::closed(0, 1),
+                      "and the distance of the predicted class shares to the calibration prior (total variation) may "
+                      "grow by at most this"),
+      ParamSpec::real("guard_val_fraction", 0.1, Range::open(0, 1),
+                      "share of the source held out (never trained on) for the guard"),
+      ParamSpec::real("threshold", 0.65, Range::open(0, 1),
+                      "scadann: stability threshold of its own relabelling (0.85 for 7 classes)"),
+      ParamSpec::real("window_s", 1.5, Range::above(0), "scadann: stability window of its own relabelling"),
+      ParamSpec::real("max_unstable_s", 2, Range::at_least(0), "scadann: longest instability its relabelling keeps"),
+      ParamSpec::real("look_back_s", 0.5, Range::at_least(0), "scadann: look-back of its relabelling"),
+      ParamSpec::real("end_wait_s", 5, Range::at_least(0),
+                      "after the features' end of stream, wait this long for the other inputs' ends"),
+      ParamSpec::choice("fault", "none",
+                        {{"none", "no fault"},
+                         {"bad_model", "every candidate is broken"},
+                         {"bad_first", "the session's first candidate is broken"}},
+                        "test hook"),
   });
   return s;
 }
@@ -111,7 +140,7 @@ adapt::OnlineLoopConfig loop_config(const Params& p) {
   c.bn_shrinkage = p.flag("bn_shrinkage");
   c.hold_out = p.real("hold_out");
   c.first_response_s = p.real("first_response_s");
-  c.min_windows = static_cast<std::uint64_t>(std::max<std::int64_t>(1, p.integer("min_windows")));
+  c.min_windows = static_cast<std::uint64_t>(p.integer("min_windows"));
   c.policy = adapt::parse_policy(p.str("policy"));
   c.fault = p.str("fault");
   c.threshold = p.real("threshold");

@@ -17,6 +17,7 @@
 
 #include "myoflow/features/pipeline.hpp"
 #include "myoflow/filter/block_check.hpp"
+#include "myoflow/filter/butterworth.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/node.hpp"
@@ -34,14 +35,19 @@ std::vector<ParamSpec> specs() {
   s.insert(s.end(), {
                         {"sets", "spectrogram", "feature sets, comma-separated (`myoflow features list`)"},
                         {"options", "", "set parameters, comma-separated <set>.<key>=<value>"},
-                        {"window_ms", "150", "window length"},
-                        {"hop_ms", "50", "time between window starts"},
-                        {"filter", "none", "none (input already filtered), or reference: each window alone, 8th-order b/a"},
-                        {"low_hz", "20", "reference filter: lower edge"},
-                        {"high_hz", "495", "reference filter: upper edge"},
-                        {"order", "4", "reference filter: Butterworth design order"},
+                        ParamSpec::real("window_ms", 150, Range::above(0), "window length"),
+                        ParamSpec::real("hop_ms", 50, Range::above(0), "time between window starts"),
+                        ParamSpec::choice("filter", "none",
+                                          {{"none", "the input is already filtered"},
+                                           {"reference", "each window alone, 8th-order b/a (the reference code's way)"}},
+                                          "filtering inside the stage"),
+                        ParamSpec::real("low_hz", 20, Range::above(0), "reference filter: lower edge"),
+                        ParamSpec::real("high_hz", 495, Range::above(0), "reference filter: upper edge"),
+                        ParamSpec::integer("order", 4, Range::closed(1, filter::max_butterworth_order),
+                                           "reference filter: Butterworth design order"),
                         {"plugins", "", "feature plug-in libraries to load, comma-separated paths"},
-                        {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
+                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                                        "before reporting ready, wait this long for a subscriber on out"),
                     });
   return s;
 }

@@ -27,12 +27,14 @@ std::vector<ParamSpec> specs() {
   auto out = port_params("out", "filtered", "output topic of filtered SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
   s.insert(s.end(), {
-                        {"low_hz", "20", "band-pass lower edge"},
-                        {"high_hz", "495", "band-pass upper edge (below half the sample rate)"},
-                        {"order", "4", "Butterworth design order (the band-pass has twice this order)"},
-                        {"notch_hz", "0", "notch frequency (50 or 60 for mains); 0 = no notch"},
-                        {"notch_q", "30", "quality factor of the notch"},
-                        {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
+                        ParamSpec::real("low_hz", 20, Range::above(0), "band-pass lower edge"),
+                        ParamSpec::real("high_hz", 495, Range::above(0), "band-pass upper edge (below half the sample rate)"),
+                        ParamSpec::integer("order", 4, Range::closed(1, filter::max_butterworth_order),
+                                           "Butterworth design order (the band-pass has twice this order)"),
+                        ParamSpec::real("notch_hz", 0, Range::at_least(0), "notch frequency (50 or 60 for mains); 0 = no notch"),
+                        ParamSpec::real("notch_q", 30, Range::above(0), "quality factor of the notch"),
+                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                                        "before reporting ready, wait this long for a subscriber on out"),
                     });
   return s;
 }
@@ -52,7 +54,6 @@ void run(Node& node) {
   const Params& p = node.params();
   // The edges can only be checked against a sample rate, which comes with the first block (a
   // rate they do not fit refuses that format's blocks, see BlockFilter).
-  if (p.integer("order") < 1) throw Error(Exit::usage, "order={} must be at least 1", p.integer("order"));
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::SampleBlock>("out");
   if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))

@@ -41,11 +41,13 @@ std::vector<ParamSpec> specs() {
   s.insert(s.end(), model.begin(), model.end());
   s.insert(s.end(), {
                         {"model_file", "", "model to serve from the start (myoflow model info shows one)", true},
-                        {"allow_untrusted_model", "false",
-                         "load model_file even where another user could have written it (docs/reliability.md)"},
-                        {"reject_below", "0", "top probability below which the decision is 'none' (-1); 0 = off"},
-                        {"vote", "1", "majority vote over the last N decisions; 1 = off"},
-                        {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
+                        ParamSpec::flag("allow_untrusted_model", false,
+                                        "load model_file even where another user could have written it (docs/reliability.md)"),
+                        ParamSpec::real("reject_below", 0, Range{0, 1, false, true},
+                                        "top probability below which the decision is 'none' (-1); 0 = off"),
+                        ParamSpec::integer("vote", 1, Range::at_least(1), "majority vote over the last N decisions; 1 = off"),
+                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                                        "before reporting ready, wait this long for a subscriber on out"),
                     });
   return s;
 }
@@ -60,9 +62,7 @@ void run(Node& node) {
   const std::size_t n_classes = current->n_classes();
   if (n_classes > msg::max_classes)
     throw Error(Exit::config, "{}: {} classes; a Prediction holds {}", p.str("model_file"), n_classes, msg::max_classes);
-  const std::int64_t vote_param = p.integer("vote");
-  if (vote_param < 1) throw Error(Exit::usage, "vote={} must be at least 1 (1: off)", vote_param);
-  const auto vote_n = static_cast<std::size_t>(vote_param);
+  const auto vote_n = static_cast<std::size_t>(p.integer("vote"));
   infer::Decider decider(p.real("reject_below"), vote_n);
   log::info("serving {} v{} ({} classes, {} values of '{}' per window)", file.meta.architecture, version, n_classes,
             current->n_inputs(), file.meta.feature_set);

@@ -43,13 +43,17 @@ double parse_pace(const std::string& p) {
 std::vector<ParamSpec> specs() {
   std::vector<ParamSpec> s = {
       {"source", "synthetic:", "source URI: 3dc:, longterm3dc:, kanoga:, csv:, npy:, bundled:, synthetic:, rec: (docs/ingest.md)"},
-      {"block_ms", "10", "milliseconds of samples per block (at most 64 samples)"},
+      ParamSpec::real("block_ms", 10, Range::above(0), "milliseconds of samples per block (at most 64 samples)"),
       {"pace", "realtime", "realtime, fast, or x<factor>"},
-      {"stream_id", "1", "id of this stream in every header"},
-      {"wait_for_subscribers_s", "10", "wait this long for a subscriber before the first block"},
-      {"session_ids", "keep", "keep: each block names its recording's session; none: every block says session 0, as "
-                              "an armband that does not know it was put back on (adapt then detects the change)"},
-      {"duration_s", "0", "end the stream after this many seconds of signal (whole blocks); 0 = the whole source"},
+      ParamSpec::integer("stream_id", 1, Range::closed(0, 4294967295.0), "id of this stream in every header"),
+      ParamSpec::real("wait_for_subscribers_s", 10, Range::at_least(0), "wait this long for a subscriber before the first block"),
+      ParamSpec::choice("session_ids", "keep",
+                        {{"keep", "each block names its recording's session"},
+                         {"none", "every block says session 0, as an armband that does not know it was put back on "
+                                  "(adapt then detects the change)"}},
+                        "the session id of the blocks"),
+      ParamSpec::real("duration_s", 0, Range::at_least(0),
+                      "end the stream after this many seconds of signal (whole blocks); 0 = the whole source"),
   };
   auto out = port_params("out", "raw", "output topic of SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
@@ -59,10 +63,7 @@ std::vector<ParamSpec> specs() {
 void run(Node& node) {
   const Params& p = node.params();
   auto source = ingest::open_source(p.str("source"));
-  const std::string session_ids = p.str("session_ids");
-  if (session_ids != "keep" && session_ids != "none")
-    throw Error(Exit::usage, "session_ids={} is not one of keep, none", session_ids);
-  const bool keep_sessions = session_ids == "keep";
+  const bool keep_sessions = p.str("session_ids") == "keep";
   const auto& info = source->info();
   const double block_samples_d = p.real("block_ms") * info.sample_rate_hz / 1000.0;
   const auto block_samples = static_cast<std::uint32_t>(std::lround(block_samples_d));
@@ -77,7 +78,6 @@ void run(Node& node) {
   const double pace = parse_pace(p.str("pace"));
   const auto stream = static_cast<std::uint32_t>(p.integer("stream_id"));
   const double duration_s = p.real("duration_s");
-  if (!(duration_s >= 0)) throw Error(Exit::usage, "duration_s={} must be 0 (whole source) or more", duration_s);
   log::info("source: {}", info.description);
 
   auto out = node.publisher<msg::SampleBlock>("out");

@@ -35,10 +35,10 @@ namespace {
 // leave an input out.
 constexpr int max_inputs = 7;
 
-std::string type_names() {
-  std::string s;
-  msg::for_each_topic_type([&]<class T>() { s += (s.empty() ? "" : ", ") + std::string(msg::TypeTraits<T>::name); });
-  return s;
+std::vector<ParamChoice> type_choices() {
+  std::vector<ParamChoice> c;
+  msg::for_each_topic_type([&]<class T>() { c.push_back({std::string(msg::TypeTraits<T>::name), "a topic of that type"}); });
+  return c;
 }
 
 std::vector<ParamSpec> specs() {
@@ -50,16 +50,17 @@ std::vector<ParamSpec> specs() {
     for (auto& q : p)
       if (q.key == port + ".depth") q.default_value = "64";  // the disk's hiccups wait here, not in drops
     s.insert(s.end(), p.begin(), p.end());
-    s.push_back({port + ".type", "SampleBlock", "type of " + port + ": " + type_names()});
+    s.push_back(ParamSpec::choice(port + ".type", "SampleBlock", type_choices(), "type of " + port));
   }
   s.push_back({"dir", "recording", "folder of the segments (created if missing)"});
   s.push_back({"file_name", "rec", "segment name: <dir>/<file_name>-<NNNNNN>.myorec"});
   s.push_back({"fsync", "interval:1000", "when to fdatasync: none, every:<n messages>, interval:<ms>"});
-  s.push_back({"rotate_mb", "256", "start a new segment before one grows past this many MiB; 0 = never"});
-  s.push_back({"rotate_s", "0", "start a new segment after this many seconds; 0 = never"});
-  s.push_back({"index_every", "256", "messages per index record"});
+  s.push_back(ParamSpec::real("rotate_mb", 256, Range::at_least(0),
+                              "start a new segment before one grows past this many MiB; 0 = never"));
+  s.push_back(ParamSpec::real("rotate_s", 0, Range::at_least(0), "start a new segment after this many seconds; 0 = never"));
+  s.push_back(ParamSpec::integer("index_every", 256, Range::closed(1, record::max_index_every), "messages per index record"));
   s.push_back({"graph", "", "graph file to copy into each segment's header (its description)"});
-  s.push_back({"stop_at_end", "true", "stop once every input has delivered its end of stream"});
+  s.push_back(ParamSpec::flag("stop_at_end", true, "stop once every input has delivered its end of stream"));
   return s;
 }
 
@@ -115,14 +116,10 @@ void run(Node& node) {
     const std::string port = fmt::format("in{}", i);
     if (p.str(port).empty()) continue;
     const std::string& type = p.str(port + ".type");
-    bool known = false;
-    msg::for_each_topic_type([&]<class T>() {
-      if (type == msg::TypeTraits<T>::name) {
-        known = true;
+    msg::for_each_topic_type([&]<class T>() {  // the type is one of these: its spec's choices
+      if (type == msg::TypeTraits<T>::name)
         streams.push_back({p.str(port), type, static_cast<std::uint32_t>(sizeof(T)), msg::schema_version});
-      }
     });
-    if (!known) throw Error(Exit::usage, "{}.type={} is not a topic type; known: {}", port, type, type_names());
     for (const auto& s : streams)
       if (&s != &streams.back() && s.topic == p.str(port))
         throw Error(Exit::usage, "{}={}: that topic is recorded twice", port, p.str(port));

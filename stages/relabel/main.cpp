@@ -33,17 +33,24 @@ std::vector<ParamSpec> specs() {
   auto out = port_params("out", "labels", "output topic of LabelSpans", "out", "LabelSpan");
   s.insert(s.end(), out.begin(), out.end());
   s.insert(s.end(), {
-                        {"method", "heuristic", "heuristic (SCADANN stability) or mv (multiple votes)"},
-                        {"threshold", "0.65", "heuristic: stability threshold theta in (0, 1); 0.85 for 7 classes"},
-                        {"window_s", "1.5", "heuristic: stability window W (and the initial window)"},
-                        {"max_unstable_s", "2", "heuristic: longest instability that is kept"},
-                        {"look_back", "true", "heuristic: relabel back to the entropy jump on kept transitions"},
-                        {"look_back_s", "0.5", "heuristic: look-back length"},
-                        {"mv_half_window_s", "1", "mv: window before (and after) each window"},
-                        {"hop_s", "0.05", "hop between windows (the features' hop)"},
-                        {"scope", "session", "session: one sequence per session_id; recording: one per recording_id"},
+                        ParamSpec::choice("method", "heuristic",
+                                          {{"heuristic", "SCADANN's stability heuristic"}, {"mv", "multiple votes"}},
+                                          "how windows are pseudo-labelled"),
+                        ParamSpec::real("threshold", 0.65, Range::open(0, 1),
+                                        "heuristic: stability threshold theta; 0.85 for 7 classes"),
+                        ParamSpec::real("window_s", 1.5, Range::above(0), "heuristic: stability window W (and the initial window)"),
+                        ParamSpec::real("max_unstable_s", 2, Range::at_least(0), "heuristic: longest instability that is kept"),
+                        ParamSpec::flag("look_back", true, "heuristic: relabel back to the entropy jump on kept transitions"),
+                        ParamSpec::real("look_back_s", 0.5, Range::at_least(0), "heuristic: look-back length"),
+                        ParamSpec::real("mv_half_window_s", 1, Range::above(0), "mv: window before (and after) each window"),
+                        ParamSpec::real("hop_s", 0.05, Range::above(0), "hop between windows (the features' hop)"),
+                        ParamSpec::choice("scope", "session",
+                                          {{"session", "one sequence per session_id"},
+                                           {"recording", "one sequence per recording_id"}},
+                                          "what one sequence of the heuristic is"),
                         {"dump", "", "at the end write <dump>/probs.npy, offsets.npy, online.npy (labels), windows.npy, versions.npy (model)"},
-                        {"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"},
+                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                                        "before reporting ready, wait this long for a subscriber on out"),
                     });
   return s;
 }
@@ -51,10 +58,6 @@ std::vector<ParamSpec> specs() {
 void run(Node& node) {
   const Params& p = node.params();
   const std::string method = p.str("method"), scope = p.str("scope");
-  if (method != "heuristic" && method != "mv")
-    throw Error(Exit::usage, "method={} is not one of heuristic, mv", method);
-  if (scope != "session" && scope != "recording")
-    throw Error(Exit::usage, "scope={} is not one of session, recording", scope);
   const double hop_s = p.real("hop_s");
   relabel::OnlineRelabelConfig rc;
   rc.method = method == "heuristic" ? relabel::OnlineRelabelConfig::Method::heuristic

@@ -19,7 +19,8 @@ std::vector<ParamSpec> specs() {
   auto s = port_params("in", "raw", "input topic of SampleBlocks", "in", "SampleBlock");
   auto out = port_params("out", "relayed", "output topic of SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
-  s.push_back({"wait_for_subscribers_s", "0", "before reporting ready, wait this long for a subscriber on out"});
+  s.push_back(ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                              "before reporting ready, wait this long for a subscriber on out"));
   return s;
 }
 

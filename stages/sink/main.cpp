@@ -35,9 +35,13 @@ namespace {
 
 std::vector<ParamSpec> specs() {
   auto s = port_params("in", "relayed", "input topic", "in", "$type");
-  s.push_back({"type", "SampleBlock", "type of the input: SampleBlock, FeatureFrame, Prediction, LabelSpan"});
-  s.push_back({"count", "0", "stop after this many messages; 0 = at end of stream or when stopped"});
-  s.push_back({"report_s", "1", "seconds between rate lines on stderr; 0 = none"});
+  s.push_back(ParamSpec::choice("type", "SampleBlock",
+                                {{"SampleBlock", "samples"}, {"FeatureFrame", "windows' features"},
+                                 {"Prediction", "decisions"}, {"LabelSpan", "pseudo-labels"}},
+                                "type of the input"));
+  s.push_back(ParamSpec::integer("count", 0, Range::at_least(0),
+                                 "stop after this many messages; 0 = at end of stream or when stopped"));
+  s.push_back(ParamSpec::real("report_s", 1, Range::at_least(0), "seconds between rate lines on stderr; 0 = none"));
   s.push_back({"dump", "",
                 "at the end write what arrived: FeatureFrame to <dump>/<set>.npy, labels.npy, windows.npy; Prediction to "
                 "<dump>/predictions.npy (per window: session, window index, model version, label, decision)"});
@@ -161,7 +165,7 @@ void run(Node& node) {
   if (type == "FeatureFrame") return run_typed<msg::FeatureFrame>(node);
   if (type == "Prediction") return run_typed<msg::Prediction>(node);
   if (type == "LabelSpan") return run_typed<msg::LabelSpan>(node);
-  throw Error(Exit::usage, "type={} is not one of SampleBlock, FeatureFrame, Prediction, LabelSpan", type);
+  throw Error(Exit::software, "type={} passed its parameter check but has no reader here", type);
 }
 
 }  // namespace

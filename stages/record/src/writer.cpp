@@ -78,8 +78,8 @@ Writer::Writer(WriterConfig cfg, std::vector<StreamSpec> streams) : cfg_(std::mo
   if (streams_.empty() || streams_.size() > max_streams)
     throw Error(Exit::usage, "a recording needs 1..{} streams, not {}", max_streams, streams_.size());
   check_segment_name(cfg_.name);
-  if (cfg_.index_every < 1 || cfg_.index_every > 65536)
-    throw Error(Exit::usage, "index_every={} is outside 1..65536", cfg_.index_every);
+  if (cfg_.index_every < 1 || cfg_.index_every > max_index_every)
+    throw Error(Exit::usage, "index_every={} is outside 1..{}", cfg_.index_every, max_index_every);
   if (!(cfg_.rotate_s >= 0) || !std::isfinite(cfg_.rotate_s))
     throw Error(Exit::usage, "rotate_s={} must be a number of seconds, 0 or more", cfg_.rotate_s);
   std::size_t largest = 0;

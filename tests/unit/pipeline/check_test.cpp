@@ -61,6 +61,36 @@ TEST_CASE("each kind of bad graph is refused with its file, line and cause") {
   CHECK(first_error("dds_block.yaml").find("overflow=block over dds") != std::string::npos);
 }
 
+TEST_CASE("a value not of its parameter's kind, range or choices is refused at its place") {
+  const auto r = check_graph(load_graph(graphs + "bad_value.yaml"), runtime::executable_dir());
+  std::string all;
+  for (const auto& d : r.errors) all += d.text() + "\n";
+  INFO(all);
+  REQUIRE(r.errors.size() == 3);
+  CHECK(all.find("bad_value.yaml:5:37: node 'ingest': session_ids=forget is not one of keep, none") != std::string::npos);
+  CHECK(all.find("bad_value.yaml:8:24: node 'sink': in.depth=300 is outside [1, 256]") != std::string::npos);
+  CHECK(all.find("node 'sink': count=many is not an integer") != std::string::npos);
+}
+
+TEST_CASE("a stage's description carries its parameters' kinds, ranges and choices") {
+  std::vector<runtime::ParamSpec> specs = {
+      runtime::ParamSpec::real("threshold", 0.65, runtime::Range::open(0, 1), "stability threshold"),
+      runtime::ParamSpec::choice("mode", "a", {{"a", "the first"}, {"b", "the second"}}, "a mode"),
+      {"path", "", "a folder", true},
+  };
+  const std::string text = "stage\tmyoflow-x\tdoes x\n" + runtime::Params::describe(specs);
+  const StageInfo info = parse_description(text, "myoflow-x");
+  REQUIRE(info.params.size() == 3);
+  CHECK(info.params[0].kind == runtime::ParamKind::real);
+  CHECK(info.params[0].range.text() == "(0, 1)");
+  CHECK(runtime::value_problem(info.params[0], "1") == "is outside (0, 1)");
+  CHECK(info.params[1].choices.size() == 2);
+  CHECK(info.params[1].choices[1].description == "the second");
+  CHECK(info.params[2].required);
+  CHECK(info.params[2].kind == runtime::ParamKind::text);
+  CHECK_THROWS_AS(parse_description(text + "param\tbroken\n", "myoflow-x"), Error);
+}
+
 TEST_CASE("a file that is not a graph is refused while loading, with its place") {
   CHECK_THROWS_WITH_AS(load_graph(graphs + "syntax.yaml"), doctest::Contains("syntax.yaml:6:1: YAML syntax error"), Error);
   CHECK_THROWS_WITH_AS(load_graph(own + "unknown_key.yaml"),

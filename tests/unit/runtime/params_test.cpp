@@ -42,4 +42,51 @@ TEST_CASE("a port reads its topic, transport, depth and overflow") {
   CHECK_THROWS_AS(Params::parse(port_params("in", "raw", ""), {"in.transport=tcp"}).port("in"), Error);
 }
 
+TEST_CASE("a typed parameter refuses a value not of its kind, outside its range or not among its choices") {
+  const std::vector<ParamSpec> specs = {
+      ParamSpec::integer("vote", 1, Range::at_least(1), "votes"),
+      ParamSpec::real("threshold", 0.65, Range::open(0, 1), "theta"),
+      ParamSpec::flag("look_back", true, "look back"),
+      ParamSpec::choice("scope", "session", {{"session", "per session"}, {"recording", "per recording"}}, "scope"),
+  };
+  const auto p = Params::parse(specs, {"vote=3", "threshold=0.85", "look_back=no", "scope=recording"});
+  CHECK(p.integer("vote") == 3);
+  CHECK(p.real("threshold") == 0.85);
+  CHECK_FALSE(p.flag("look_back"));
+  CHECK(p.str("scope") == "recording");
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"vote=0"}), "parameter vote=0 is outside [1, inf)", Error);
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"vote=2.5"}), "parameter vote=2.5 is not an integer", Error);
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"threshold=1"}), "parameter threshold=1 is outside (0, 1)", Error);
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"threshold=nan"}), "parameter threshold=nan is not a finite number", Error);
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"look_back=maybe"}), "parameter look_back=maybe is not a flag (true or false)",
+                       Error);
+  CHECK_THROWS_WITH_AS(Params::parse(specs, {"scope=day"}), "parameter scope=day is not one of session, recording", Error);
+}
+
+TEST_CASE("a declared default its own spec refuses is the stage's bug") {
+  const std::vector<ParamSpec> specs = {ParamSpec::choice("mode", "c", {{"a", ""}, {"b", ""}}, "mode")};
+  try {
+    (void)Params::parse(specs, {});
+    FAIL("a bad default was accepted");
+  } catch (const Error& e) {
+    CHECK(e.code() == Exit::software);
+  }
+  CHECK_THROWS_AS((void)Params::describe(specs), Error);
+}
+
+TEST_CASE("ranges print and read back, each end closed or open") {
+  for (const Range r : {Range::closed(1, 256), Range::open(0, 1), Range::at_least(0), Range::above(0), Range::any()}) {
+    Range back;
+    REQUIRE(Range::parse(r.text(), back));
+    CHECK(back.text() == r.text());
+  }
+  CHECK(Range::closed(1, 256).text() == "[1, 256]");
+  CHECK(Range::at_least(0).text() == "[0, inf)");
+  CHECK(Range::open(0, 1).contains(0.5));
+  CHECK_FALSE(Range::open(0, 1).contains(0));
+  CHECK(Range::closed(0, 1).contains(1));
+  Range r;
+  CHECK_FALSE(Range::parse("1..256", r));
+}
+
 }  // TEST_SUITE

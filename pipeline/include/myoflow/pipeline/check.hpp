@@ -1,7 +1,8 @@
 #pragma once
 // `myoflow graph check`: everything that can be known wrong about a graph before a process
 // starts, each with the file, line and key it concerns.
-//   - a stage that does not exist (no myoflow-<stage> beside the tool), a parameter it does not take;
+//   - a stage that does not exist (no myoflow-<stage> beside the tool), a parameter it does not take,
+//     a value not of its parameter's kind, outside its range or not one of its choices;
 //   - an input whose topic no node produces, a topic produced twice, a producer and a consumer of
 //     different types, transports or overflow policies (iceoryx does not connect a blocking
 //     subscriber to a dropping publisher; DDS cannot block);
@@ -20,15 +21,12 @@
 #include <vector>
 
 #include "myoflow/pipeline/graph.hpp"
+#include "myoflow/runtime/params.hpp"
 
 namespace myoflow::pipeline {
 
-struct StageParam {
-  std::string key, default_value, description;
-  bool required = false;
-  std::string port_direction;  // "in", "out" or ""
-  std::string port_type;       // e.g. "SampleBlock"; "$type" = named by the parameter `type`
-};
+/// A stage's parameter as its --describe states it: the stage's own ParamSpec.
+using StageParam = runtime::ParamSpec;
 struct StageInfo {
   std::string name;  // "myoflow-filter"
   std::string summary;
@@ -38,8 +36,9 @@ struct StageInfo {
 
 /// The description a stage executable prints with --describe; throws Error if it cannot run.
 StageInfo describe_stage(const std::string& executable);
-/// That description from its text (tab-separated "stage" and "param" lines); executable names it
-/// in messages. Throws Error(config) if the text names no stage.
+/// That description from its text (tab-separated "stage", "param" and "choice" lines, as
+/// runtime::Params::describe writes them); executable names it in messages. Throws Error(config)
+/// if the text names no stage or a line is malformed.
 StageInfo parse_description(const std::string& text, const std::string& executable);
 /// Stage name -> executable path, for every myoflow-<stage> in bin_dir.
 std::map<std::string, std::string> find_stages(const std::string& bin_dir);

@@ -52,13 +52,16 @@ struct StreamSpec {
   std::uint32_t schema_version = 0;
 };
 
+/// The largest index record: its entries are one write, kept in memory until then.
+inline constexpr std::int64_t max_index_every = 65536;
+
 struct WriterConfig {
   std::string dir;                        // created if missing
   std::string name = "rec";               // segment file prefix: [A-Za-z0-9_.-]
   FsyncPolicy fsync;
   std::uint64_t rotate_bytes = 256u << 20;  // 0 = never by size
   double rotate_s = 0;                    // 0 = never by time; >= 0
-  std::int64_t index_every = 256;         // messages per index record, 1..65536
+  std::int64_t index_every = 256;         // messages per index record, 1..max_index_every
   std::string text;                       // the header's description: graph, node, parameters (docs/record.md)
 };
 
