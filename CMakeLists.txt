@@ -34,10 +34,10 @@ find_package(ZLIB REQUIRED)  # CRC-32 and the bundled recording
 find_package(yaml-cpp REQUIRED)  # graph files
 
 # Warnings in our own code only; the generated C gets the same set minus the pedantic checks its
-# macros trip. As errors (MYOFLOW_WERROR) where this is the project being built, as CI builds it;
-# a project that adds myoflow with add_subdirectory, perhaps with a newer compiler that warns
-# more, gets the warnings without failing on them.
-option(MYOFLOW_WERROR "Treat compiler warnings in myoflow's code as errors" ${MYOFLOW_TOP_LEVEL})
+# macros trip. As errors with MYOFLOW_WERROR, which CI turns on (.ci/run); off by default, so that
+# a user or a project that adds myoflow with add_subdirectory, perhaps with a newer compiler that
+# warns more, gets the warnings without failing on them.
+option(MYOFLOW_WERROR "Treat compiler warnings in myoflow's code as errors (CI turns it on)" OFF)
 set(MYOFLOW_CXX_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
     -Wnon-virtual-dtor -Wold-style-cast -Wnull-dereference -Wdouble-promotion)
 set(MYOFLOW_C_WARNINGS -Wall -Wextra)
@@ -83,6 +83,17 @@ if(MYOFLOW_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Every library is exported as myoflow::<name>, for an out-of-tree stage or tool: found with
+# find_package(myoflow) after `cmake --install`, or built with add_subdirectory (examples/stage).
+include(GNUInstallDirs)
+function(myoflow_export target name)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  install(TARGETS ${target} EXPORT myoflowTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
 add_subdirectory(schemas)
 add_subdirectory(runtime)
 add_subdirectory(plot)
@@ -101,8 +112,7 @@ if(MYOFLOW_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# ---- install: the tools and stages, the deploy configs, and the plug-in package -----------
-include(GNUInstallDirs)
+# ---- install: the tools and stages, the deploy configs, the libraries and the plug-in ABI ----
 include(CMakePackageConfigHelpers)
 add_library(myoflow_plugin INTERFACE)
 add_library(myoflow::plugin ALIAS myoflow_plugin)
@@ -118,7 +128,12 @@ configure_package_config_file(cmake/myoflowConfig.cmake.in ${PROJECT_BINARY_DIR}
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/myoflowConfig.cmake ${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/myoflow)
-install(DIRECTORY ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/ DESTINATION ${CMAKE_INSTALL_BINDIR} USE_SOURCE_PERMISSIONS
-  FILES_MATCHING PATTERN "myoflow*" PATTERN "myoflow_*_tests" EXCLUDE PATTERN "myoflow-test-*" EXCLUDE)
+# The programs: the tool, the stages, the bundle writer and the benchmarks (not the test programs).
+install(TARGETS myoflow myoflow-adapt myoflow-features myoflow-filter myoflow-infer myoflow-ingest myoflow-bundle
+                myoflow-record myoflow-relabel myoflow-relay myoflow-sink)
+if(MYOFLOW_BUILD_BENCH)
+  install(TARGETS myoflow-bench-compute myoflow-bench-inference myoflow-bench-pingpong myoflow-bench-raw-iox
+                  myoflow-bench-raw-dds myoflow-bench-adapt)
+endif()
 install(FILES deploy/cyclonedds-shm.xml deploy/cyclonedds-udp.xml deploy/roudi.toml
   DESTINATION ${CMAKE_INSTALL_DATADIR}/myoflow)

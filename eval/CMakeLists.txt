@@ -5,7 +5,7 @@
 file(GLOB MYOFLOW_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_eval ${MYOFLOW_EVAL_SOURCES})
 add_library(myoflow::eval ALIAS myoflow_eval)
-target_include_directories(myoflow_eval PUBLIC include)
+myoflow_export(myoflow_eval eval)
 target_link_libraries(myoflow_eval PUBLIC myoflow::adapt myoflow::pipeline myoflow::filter myoflow::runtime
                       PRIVATE myoflow::plot Threads::Threads)
 myoflow_warnings(myoflow_eval)

@@ -31,6 +31,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)  # GLOBAL
 add_library(myoflow_pipeline src/graph.cpp src/check.cpp src/preflight.cpp src/status.cpp src/launcher.cpp
                              src/web_monitor.cpp src/attach.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
 add_library(myoflow::pipeline ALIAS myoflow_pipeline)
-target_include_directories(myoflow_pipeline PUBLIC include PRIVATE src)
+target_include_directories(myoflow_pipeline PRIVATE src)
+myoflow_export(myoflow_pipeline pipeline)
 target_link_libraries(myoflow_pipeline PUBLIC myoflow::runtime PRIVATE yaml-cpp PkgConfig::HTTPLIB Threads::Threads)
 myoflow_warnings(myoflow_pipeline)

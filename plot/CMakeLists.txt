@@ -3,6 +3,6 @@
 # columns, confusion matrices.
 add_library(myoflow_plot src/cdf.cpp src/bars.cpp src/lines.cpp src/columns.cpp src/confusion.cpp src/svg.cpp)
 add_library(myoflow::plot ALIAS myoflow_plot)
-target_include_directories(myoflow_plot PUBLIC include)
+myoflow_export(myoflow_plot plot)
 target_link_libraries(myoflow_plot PRIVATE fmt::fmt)
 myoflow_warnings(myoflow_plot)

@@ -18,11 +18,13 @@ add_library(myoflow_runtime
   src/roudi.cpp
   src/roudi_config.cpp
   src/seq_tracker.cpp
+  src/csv.cpp
   src/text.cpp
   src/trace.cpp
   src/transport.cpp)
 add_library(myoflow::runtime ALIAS myoflow_runtime)
-target_include_directories(myoflow_runtime PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_include_directories(myoflow_runtime PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+myoflow_export(myoflow_runtime runtime)
 target_link_libraries(myoflow_runtime
   PUBLIC myoflow::schemas fmt::fmt ZLIB::ZLIB
   PRIVATE iceoryx_binding_c::iceoryx_binding_c CycloneDDS::ddsc Threads::Threads)

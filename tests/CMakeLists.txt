@@ -80,11 +80,15 @@ set_target_properties(myoflow_fault_tests PROPERTIES CROSSCOMPILING_EMULATOR ${C
 doctest_discover_tests(myoflow_fault_tests TEST_PREFIX "fault: "
   PROPERTIES TIMEOUT 180 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
-add_test(NAME "plugin: the example plug-in builds against the installed package"
+add_test(NAME "plugin: the example plug-in and the example stage build against the installed package"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin/build_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${MYOFLOW_PLUGIN_SCRATCH})
-set_tests_properties("plugin: the example plug-in builds against the installed package" PROPERTIES
+set_tests_properties("plugin: the example plug-in and the example stage build against the installed package" PROPERTIES
   FIXTURES_SETUP plugin_built TIMEOUT 300)
+add_test(NAME "plugin: the example stage builds with myoflow added by add_subdirectory"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin/build_with_sources.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/stage-with-sources)
+set_tests_properties("plugin: the example stage builds with myoflow added by add_subdirectory" PROPERTIES TIMEOUT 600)
 
 # doctest names become ctest names and filters: a ';' or '[' in one silently runs no test.
 add_test(NAME "lint: no test name holds a character that breaks ctest"

@@ -30,6 +30,7 @@
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/text.hpp"
 
 using namespace myoflow;
 
@@ -43,13 +44,6 @@ struct Options {
   bool torch = true;
   std::string csv;
 };
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string w; std::getline(ss, w, ',');) out.push_back(w);
-  return out;
-}
 
 struct Timing {
   double dann_s = 0, relabel_s = 0, step3_s = 0;
@@ -109,7 +103,7 @@ int main(int argc, char** argv) {
     else if (a == "--target") o.target = next();
     else if (a == "--epochs-dann") o.epochs_dann = std::stoi(next());
     else if (a == "--epochs-step3") o.epochs_step3 = std::stoi(next());
-    else if (a == "--archs") o.archs = split(next());
+    else if (a == "--archs") o.archs = runtime::split_list(next());
     else if (a == "--threads") o.threads = next();
     else if (a == "--no-torch") o.torch = false;
     else if (a == "--csv") o.csv = next();
@@ -133,7 +127,7 @@ int main(int argc, char** argv) {
       const adapt::Examples target = adapt::read_extracted(o.target, set).data;
       // Ours at each thread count (the results are bit-identical; model/threads.hpp).
       Timing ours;
-      for (const auto& th : split(o.threads)) {
+      for (const auto& th : runtime::split_list(o.threads)) {
         model::set_threads(std::stoi(th));
         const Timing t = run_ours(arch, source, target, o);
         if (ours.total() == 0 || t.total() < ours.total()) ours = t;

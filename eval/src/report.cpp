@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "myoflow/eval/statistics.hpp"
+#include "myoflow/runtime/csv.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::eval {
@@ -51,25 +52,19 @@ const PaperRow* PaperTable::find(const std::string& group, const std::string& ro
 PaperTable read_paper_table(const std::string& dir, const std::string& protocol) {
   PaperTable t;
   const std::string path = dir + "/" + protocol + ".csv";
+  if (!std::filesystem::exists(path)) return t;
+  // The first comment names the table's source; runtime::read_csv skips comments.
   std::ifstream in(path);
-  if (!in) return t;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      if (t.source.empty()) t.source = line.substr(line.find_first_not_of("# "));
-      continue;
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] == '#') {
+      t.source = line.substr(line.find_first_not_of("# "));
+      break;
     }
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-    if (!line.empty() && line.back() == ',') f.emplace_back();
-    if (f.size() != 7)
-      throw Error(Exit::data, "{}:{}: {} fields, expected 7 (group,row,mean,std,rank,h0,dz)", path, n, f.size());
-    if (f[0] == "group") continue;  // the header
-    t.rows[{f[0], f[1]}] = PaperRow{f[2], f[3], f[4], f[5], f[6]};
-  }
+  const runtime::CsvTable csv = runtime::read_csv(path);
+  const std::vector<std::string> columns = {"group", "row", "mean", "std", "rank", "h0", "dz"};
+  if (csv.columns != columns)
+    throw Error(Exit::data, "{}: the header is not group,row,mean,std,rank,h0,dz", path);
+  for (const auto& f : csv.rows) t.rows[{f[0], f[1]}] = PaperRow{f[2], f[3], f[4], f[5], f[6]};
   return t;
 }
 

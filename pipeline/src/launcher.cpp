@@ -28,6 +28,7 @@
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::pipeline {
 namespace {
@@ -484,8 +485,8 @@ int launch(const Graph& given, const LaunchOptions& o) {
       const std::string out = o.work_dir + "/" + r.node->id + ".out";
       if (std::filesystem::exists(out))
         fmt::print("{{\"event\":\"output\",\"graph\":{},\"node\":{},\"exit_code\":{},\"text\":{}}}\n",
-                   json_quote(g.name), json_quote(r.node->id), r.exit_code ? std::to_string(*r.exit_code) : "null",
-                   json_quote(runtime::read_file(out)));
+                   runtime::json_quote(g.name), runtime::json_quote(r.node->id), r.exit_code ? std::to_string(*r.exit_code) : "null",
+                   runtime::json_quote(runtime::read_file(out)));
     }
   std::fflush(stdout);
   if (std::filesystem::path(log_dir) != std::filesystem::path(o.work_dir)) {

@@ -18,6 +18,7 @@
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/transport.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::pipeline {
 namespace {
@@ -50,25 +51,7 @@ std::string us(std::int64_t ns) {
 
 }  // namespace
 
-std::string json_quote(const std::string& s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20) {
-      out += fmt::format("\\u{:04x}", c);
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
-
 namespace {
-
-std::string json_string(const std::string& s) { return json_quote(s); }
 
 std::string name_of(const char* p, std::size_t n) { return std::string(p, strnlen(p, n)); }
 
@@ -242,14 +225,14 @@ std::string StatusBoard::json_line(const std::string& graph, const NodeStatus& n
     ports += fmt::format(
         "{}{{\"topic\":{},\"direction\":\"{}\",\"messages\":{},\"dropped\":{},\"gaps\":{},\"shared_memory\":{},"
         "\"loaned\":{}}}",
-        ports.empty() ? "" : ",", json_string(p.topic), p.input ? "in" : "out", p.messages, p.dropped, p.gaps,
+        ports.empty() ? "" : ",", runtime::json_quote(p.topic), p.input ? "in" : "out", p.messages, p.dropped, p.gaps,
         p.shared_memory, p.loaned);
   const bool lat = n.compute_count > 0;
   return fmt::format(
       "{{\"event\":\"status\",\"time\":{:.3f},\"graph\":{},\"node\":{},\"stage\":{},\"host\":{},\"state\":\"{}\",\"pid\":{},\"exit_code\":{},"
       "\"restarts\":{},\"stats\":{},\"uptime_s\":{:.3f},\"rate_hz\":{:.3f},\"messages\":{},\"dropped\":{},\"gaps\":{},"
       "\"compute_count\":{},\"compute_p50_us\":{},\"compute_p99_us\":{},\"compute_max_us\":{},\"ports\":[{}]}}",
-      unix_time_s, json_string(graph), json_string(n.id), json_string(n.stage), json_string(n.host), n.state, n.pid,
+      unix_time_s, runtime::json_quote(graph), runtime::json_quote(n.id), runtime::json_quote(n.stage), runtime::json_quote(n.host), n.state, n.pid,
       n.exit_code ? std::to_string(*n.exit_code) : "null", n.restarts, n.has_stats, n.uptime_s, n.rate_hz, n.messages,
       n.dropped, n.gaps, n.compute_count, lat ? fmt::format("{:.3f}", static_cast<double>(n.p50_ns) / 1e3) : "null",
       lat ? fmt::format("{:.3f}", static_cast<double>(n.p99_ns) / 1e3) : "null",

@@ -25,6 +25,7 @@
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "web_assets.hpp"
 
 namespace myoflow::pipeline {
@@ -79,7 +80,7 @@ std::int64_t quantile(std::vector<std::int64_t>& v, double q) {
   return v[k];
 }
 
-std::string error_json(const std::string& why) { return fmt::format("{{\"error\":{}}}\n", json_quote(why)); }
+std::string error_json(const std::string& why) { return fmt::format("{{\"error\":{}}}\n", runtime::json_quote(why)); }
 
 }  // namespace
 
@@ -180,7 +181,7 @@ void WebMonitor::State::take_prediction(std::size_t i, const msg::Prediction& p,
   if (t.any && p.model_version != t.version) {
     push("loop", fmt::format("{{\"kind\":\"swap\",\"t\":{},\"topic\":{},\"node\":{},\"from\":{},\"to\":{},\"session\":{},"
                              "\"window\":{}}}",
-                             num(since_start(now)), json_quote(watched[i].topic), json_quote(t.producer), t.version,
+                             num(since_start(now)), runtime::json_quote(watched[i].topic), runtime::json_quote(t.producer), t.version,
                              p.model_version, p.hdr.session_id, p.window_index));
   }
   t.any = true;
@@ -222,9 +223,9 @@ void WebMonitor::State::take_event(const msg::LoopEvent& e, std::int64_t now) {
                    "\"method\":{},\"seconds\":{},\"session_s\":{},\"start_accuracy\":{},\"served_accuracy\":{},"
                    "\"candidate_accuracy\":{},\"agreement\":{},\"served_classes\":{},\"candidate_classes\":{},\"text\":{}}}",
                    kind, num(since_start(now)), e.hdr.session_id, e.version, e.served_version, e.windows,
-                   json_quote(name_of(e.method, sizeof e.method)), num(e.seconds), num(e.session_s),
+                   runtime::json_quote(name_of(e.method, sizeof e.method)), num(e.seconds), num(e.session_s),
                    fraction(e.start_accuracy), fraction(e.served_accuracy), fraction(e.candidate_accuracy),
-                   fraction(e.agreement), e.served_classes, e.candidate_classes, json_quote(name_of(e.text, sizeof e.text))));
+                   fraction(e.agreement), e.served_classes, e.candidate_classes, runtime::json_quote(name_of(e.text, sizeof e.text))));
 }
 
 std::string WebMonitor::State::predictions_json() const {
@@ -238,7 +239,7 @@ std::string WebMonitor::State::predictions_json() const {
                               s.labelled, s.right);
     out += fmt::format("{}{{\"topic\":{},\"node\":{},\"served\":{},\"predictions\":{},\"gesture\":{},\"confidence\":{},"
                        "\"version\":{},\"label\":{},\"session\":{},\"window\":{},\"sessions\":[{}]}}",
-                       out.size() > 1 ? "," : "", json_quote(watched[i].topic), json_quote(t.producer), t.swapped,
+                       out.size() > 1 ? "," : "", runtime::json_quote(watched[i].topic), runtime::json_quote(t.producer), t.swapped,
                        t.predictions, t.any ? std::to_string(t.gesture) : "null", num(t.confidence, 4), t.version,
                        t.label, t.session, t.window, sessions);
   }
@@ -252,17 +253,17 @@ std::string WebMonitor::State::status_json(const StatusBoard& board, std::int64_
     for (const auto& p : n.ports)
       ports += fmt::format("{}{{\"topic\":{},\"input\":{},\"shared_memory\":{},\"loaned\":{},\"messages\":{},"
                            "\"dropped\":{},\"gaps\":{}}}",
-                           ports.empty() ? "" : ",", json_quote(p.topic), p.input, p.shared_memory, p.loaned, p.messages,
+                           ports.empty() ? "" : ",", runtime::json_quote(p.topic), p.input, p.shared_memory, p.loaned, p.messages,
                            p.dropped, p.gaps);
     const bool lat = n.compute_count > 0;
     nodes += fmt::format(
         "{}{{\"id\":{},\"stage\":{},\"state\":{},\"pid\":{},\"restarts\":{},\"exit_code\":{},\"stats\":{},"
         "\"rate_hz\":{},\"messages\":{},\"dropped\":{},\"gaps\":{},\"p50_us\":{},\"p99_us\":{},\"max_us\":{},"
         "\"last_log\":{},\"ports\":[{}]}}",
-        nodes.empty() ? "" : ",", json_quote(n.id), json_quote(n.stage), json_quote(n.state), n.pid, n.restarts,
+        nodes.empty() ? "" : ",", runtime::json_quote(n.id), runtime::json_quote(n.stage), runtime::json_quote(n.state), n.pid, n.restarts,
         n.exit_code ? std::to_string(*n.exit_code) : "null", n.has_stats, num(n.rate_hz), n.messages, n.dropped, n.gaps,
         lat ? num(static_cast<double>(n.p50_ns) / 1e3) : "null", lat ? num(static_cast<double>(n.p99_ns) / 1e3) : "null",
-        lat ? num(static_cast<double>(n.max_ns) / 1e3) : "null", json_quote(last_logs[n.id]), ports);
+        lat ? num(static_cast<double>(n.max_ns) / 1e3) : "null", runtime::json_quote(last_logs[n.id]), ports);
   }
   std::string hops;
   for (auto& [key, v] : hop_ns) {
@@ -270,11 +271,11 @@ std::string WebMonitor::State::status_json(const StatusBoard& board, std::int64_
     const std::size_t count = v.size();
     const std::int64_t p50 = quantile(v, 0.5), p99 = quantile(v, 0.99);
     hops += fmt::format("{}{{\"name\":{},\"count\":{},\"p50_us\":{},\"p99_us\":{}}}", hops.empty() ? "" : ",",
-                        json_quote(key), count, num(static_cast<double>(p50) / 1e3), num(static_cast<double>(p99) / 1e3));
+                        runtime::json_quote(key), count, num(static_cast<double>(p50) / 1e3), num(static_cast<double>(p99) / 1e3));
     v.clear();
   }
   return fmt::format("{{\"t\":{},\"time\":{},\"graph\":{},\"nodes\":[{}],\"hops\":[{}],\"predictions\":{}}}",
-                     num(since_start(now)), num(static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count()) / 1e3), json_quote(graph_name),
+                     num(since_start(now)), num(static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count()) / 1e3), runtime::json_quote(graph_name),
                      nodes, hops, predictions_json());
 }
 
@@ -292,8 +293,8 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
   for (const Node& n : g.nodes) {
     const bool here = std::find(local.begin(), local.end(), &n) != local.end();
     nodes += fmt::format("{}{{\"id\":{},\"stage\":{},\"host\":{},\"local\":{},\"required\":{},\"respawn\":{}}}",
-                         nodes.empty() ? "" : ",", json_quote(n.id), json_quote(n.stage), json_quote(n.host), here,
-                         n.required, json_quote(n.respawn));
+                         nodes.empty() ? "" : ",", runtime::json_quote(n.id), runtime::json_quote(n.stage), runtime::json_quote(n.host), here,
+                         n.required, runtime::json_quote(n.respawn));
     if (n.stage == "adapt" && here) {
       const Param* store = n.param("store");
       s.adapt_nodes.push_back({n.id, (store != nullptr ? store->value : std::string("adapt-store")) + "/adapt.now"});
@@ -310,9 +311,9 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
       if (p.node == e.to_node && p.port == e.to_port) depth = p.depth;
     edges += fmt::format("{}{{\"topic\":{},\"type\":{},\"transport\":{},\"from\":{},\"from_port\":{},\"to\":{},"
                          "\"to_port\":{},\"overflow\":{},\"depth\":{}}}",
-                         edges.empty() ? "" : ",", json_quote(e.topic), json_quote(e.type), json_quote(e.transport),
-                         json_quote(e.from_node), json_quote(e.from_port), json_quote(e.to_node), json_quote(e.to_port),
-                         json_quote(overflow != nullptr ? overflow->value : "drop-oldest"), depth);
+                         edges.empty() ? "" : ",", runtime::json_quote(e.topic), runtime::json_quote(e.type), runtime::json_quote(e.transport),
+                         runtime::json_quote(e.from_node), runtime::json_quote(e.from_port), runtime::json_quote(e.to_node), runtime::json_quote(e.to_port),
+                         runtime::json_quote(overflow != nullptr ? overflow->value : "drop-oldest"), depth);
     if (e.type == "ModelUpdate") takes_updates[e.to_node] = true;
   }
   // Every Prediction and LoopEvent topic a local node produces is watched.
@@ -326,7 +327,7 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
     s.topics.push_back(t);
   }
   s.graph_json = fmt::format("{{\"graph\":{},\"file\":{},\"nodes\":[{}],\"edges\":[{}],\"actions\":{}}}",
-                             json_quote(g.name), json_quote(g.file), nodes, edges,
+                             runtime::json_quote(g.name), runtime::json_quote(g.file), nodes, edges,
                              s.adapt_nodes.empty() ? "[]" : "[\"adapt-now\"]");
 
   s.server = std::make_unique<httplib::Server>();
@@ -467,8 +468,8 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
     for (const auto& a : st.adapt_nodes) {
       std::ofstream(a.trigger) << "web monitor\n";
       const bool ok = std::filesystem::exists(a.trigger);
-      done += fmt::format("{}{{\"node\":{},\"file\":{},\"written\":{}}}", done.empty() ? "" : ",", json_quote(a.id),
-                          json_quote(a.trigger), ok);
+      done += fmt::format("{}{{\"node\":{},\"file\":{},\"written\":{}}}", done.empty() ? "" : ",", runtime::json_quote(a.id),
+                          runtime::json_quote(a.trigger), ok);
     }
     log::info("web monitor: adapt now, asked by {} ({})", req.remote_addr, done);
     res.status = 202;

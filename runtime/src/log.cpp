@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::log {
 namespace {
@@ -40,24 +41,6 @@ constexpr std::string_view level_name(Level l) {
   return "?";
 }
 
-void append_json_string(fmt::memory_buffer& out, std::string_view s) {
-  out.push_back('"');
-  for (char c : s) {
-    switch (c) {
-      case '"': fmt::format_to(std::back_inserter(out), "\\\""); break;
-      case '\\': fmt::format_to(std::back_inserter(out), "\\\\"); break;
-      case '\n': fmt::format_to(std::back_inserter(out), "\\n"); break;
-      case '\t': fmt::format_to(std::back_inserter(out), "\\t"); break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20)
-          fmt::format_to(std::back_inserter(out), "\\u{:04x}", static_cast<unsigned>(c));
-        else
-          out.push_back(c);
-    }
-  }
-  out.push_back('"');
-}
-
 }  // namespace
 
 void set_level(Level l) noexcept { g_level = l; }
@@ -84,24 +67,14 @@ Format parse_format(std::string_view t) {
 
 void write(Level l, std::string_view message) noexcept {
   try {
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
-    tm utc{};
-    gmtime_r(&ts.tv_sec, &utc);
+    const std::string now = runtime::utc_now_iso8601(6);  // 2026-12-24T03:50:12.123456Z
     fmt::memory_buffer out;
     if (g_format == Format::json) {
-      fmt::format_to(std::back_inserter(out),
-                     R"({{"time":"{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:06}Z","level":"{}","source":)",
-                     utc.tm_year + 1900, utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec,
-                     ts.tv_nsec / 1000, level_name(l));
-      append_json_string(out, g_source);
-      fmt::format_to(std::back_inserter(out), R"(,"pid":{},"message":)", getpid());
-      append_json_string(out, message);
-      fmt::format_to(std::back_inserter(out), "}}\n");
+      fmt::format_to(std::back_inserter(out), R"({{"time":"{}","level":"{}","source":{},"pid":{},"message":{}}})" "\n",
+                     now, level_name(l), runtime::json_quote(g_source), getpid(), runtime::json_quote(message));
     } else {
-      fmt::format_to(std::back_inserter(out), "{:02}:{:02}:{:02}.{:03} {:<5} {}[{}] {}\n", utc.tm_hour,
-                     utc.tm_min, utc.tm_sec, ts.tv_nsec / 1'000'000, level_name(l), g_source, getpid(),
-                     message);
+      fmt::format_to(std::back_inserter(out), "{} {:<5} {}[{}] {}\n", std::string_view(now).substr(11, 12),
+                     level_name(l), g_source, getpid(), message);
     }
     // One write per line, so lines of concurrent threads and processes do not interleave.
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, out.data(), out.size());

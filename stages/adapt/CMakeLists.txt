@@ -3,7 +3,7 @@
 file(GLOB MYOFLOW_ADAPT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_adapt ${MYOFLOW_ADAPT_SOURCES})
 add_library(myoflow::adapt ALIAS myoflow_adapt)
-target_include_directories(myoflow_adapt PUBLIC include)
+myoflow_export(myoflow_adapt adapt)
 target_link_libraries(myoflow_adapt PUBLIC myoflow::model myoflow::relabel myoflow::runtime)
 myoflow_warnings(myoflow_adapt)
 

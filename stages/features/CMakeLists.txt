@@ -2,7 +2,7 @@
 file(GLOB MYOFLOW_FEATURES_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_features ${MYOFLOW_FEATURES_SOURCES})
 add_library(myoflow::features ALIAS myoflow_features)
-target_include_directories(myoflow_features PUBLIC include)
+myoflow_export(myoflow_features features)
 target_link_libraries(myoflow_features PUBLIC myoflow::runtime myoflow::filter PRIVATE PkgConfig::FFTW3 ${CMAKE_DL_LIBS})
 myoflow_warnings(myoflow_features)
 # Vector log for TSD's log-power loop only (see the file's comment); nothing else gets fast-math.

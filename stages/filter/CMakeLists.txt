@@ -2,7 +2,7 @@
 file(GLOB MYOFLOW_FILTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_filter ${MYOFLOW_FILTER_SOURCES})
 add_library(myoflow::filter ALIAS myoflow_filter)
-target_include_directories(myoflow_filter PUBLIC include)
+myoflow_export(myoflow_filter filter)
 target_link_libraries(myoflow_filter PUBLIC myoflow::runtime)
 myoflow_warnings(myoflow_filter)
 

@@ -3,7 +3,7 @@
 file(GLOB MYOFLOW_INFER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_infer ${MYOFLOW_INFER_SOURCES})
 add_library(myoflow::infer ALIAS myoflow_infer)
-target_include_directories(myoflow_infer PUBLIC include)
+myoflow_export(myoflow_infer infer)
 target_link_libraries(myoflow_infer PUBLIC myoflow::model myoflow::runtime Threads::Threads)
 myoflow_warnings(myoflow_infer)
 

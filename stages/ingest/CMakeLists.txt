@@ -5,7 +5,7 @@ find_package(ZLIB REQUIRED)
 file(GLOB MYOFLOW_INGEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_ingest ${MYOFLOW_INGEST_SOURCES})
 add_library(myoflow::ingest ALIAS myoflow_ingest)
-target_include_directories(myoflow_ingest PUBLIC include)
+myoflow_export(myoflow_ingest ingest)
 target_link_libraries(myoflow_ingest PUBLIC myoflow::schemas myoflow::runtime PRIVATE myoflow::record ZLIB::ZLIB)
 # Where bundled: looks by default (MYOFLOW_BUNDLED in the environment overrides it).
 target_compile_definitions(myoflow_ingest PRIVATE

@@ -3,7 +3,7 @@ find_package(ZLIB REQUIRED)  # model files: zlib's CRC-32 (imported targets are 
 file(GLOB MYOFLOW_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_model ${MYOFLOW_MODEL_SOURCES})
 add_library(myoflow::model ALIAS myoflow_model)
-target_include_directories(myoflow_model PUBLIC include)
+myoflow_export(myoflow_model model)
 target_link_libraries(myoflow_model PUBLIC Eigen3::Eigen myoflow::runtime PRIVATE ZLIB::ZLIB Threads::Threads)
 myoflow_warnings(myoflow_model)
 # The GEMM micro-kernel alone is built for AVX2 + FMA and only called when the CPU has both

@@ -2,7 +2,7 @@
 # stage that records any set of topics (docs/record.md).
 add_library(myoflow_record src/writer.cpp src/reader.cpp src/segments.cpp src/export.cpp)
 add_library(myoflow::record ALIAS myoflow_record)
-target_include_directories(myoflow_record PUBLIC include)
+myoflow_export(myoflow_record record)
 target_link_libraries(myoflow_record PUBLIC myoflow::schemas myoflow::runtime)
 myoflow_warnings(myoflow_record)
 

@@ -4,7 +4,7 @@
 file(GLOB MYOFLOW_RELABEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(myoflow_relabel ${MYOFLOW_RELABEL_SOURCES})
 add_library(myoflow::relabel ALIAS myoflow_relabel)
-target_include_directories(myoflow_relabel PUBLIC include)
+myoflow_export(myoflow_relabel relabel)
 target_link_libraries(myoflow_relabel PUBLIC myoflow::runtime)
 myoflow_warnings(myoflow_relabel)
 

@@ -1,7 +1,7 @@
 add_library(myoflow_sink src/latency_report.cpp src/accuracy_report.cpp src/trace_records.cpp src/trace_recorder.cpp
             src/latency_stats.cpp src/dumps.cpp)
 add_library(myoflow::sink ALIAS myoflow_sink)
-target_include_directories(myoflow_sink PUBLIC include)
+myoflow_export(myoflow_sink sink)
 target_link_libraries(myoflow_sink PUBLIC myoflow::schemas myoflow::runtime)
 myoflow_warnings(myoflow_sink)
 

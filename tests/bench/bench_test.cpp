@@ -20,7 +20,7 @@ using namespace myoflow::runtime;
 namespace {
 
 using Row = test::CsvRow;
-using test::read_csv;
+using test::read_csv_rows;
 
 std::string scratch(const char* name) {
   const auto dir = std::filesystem::temp_directory_path() / name;
@@ -46,7 +46,7 @@ TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP
   const std::string dir = scratch("bench-transport"), out = dir + "/results";
   test::run_tool(dir, "bench", {"bench", "transport", "--count", "60", "--warmup", "10", "--out", out});
   check_folder(out, "latency.svg", "bench transport");
-  const auto rows = read_csv(out + "/results.csv");
+  const auto rows = read_csv_rows(out + "/results.csv");
   REQUIRE(rows.size() == 15);
   std::map<std::string, std::size_t> per_path;
   for (const auto& r : rows) {
@@ -81,7 +81,7 @@ TEST_CASE("bench compute --quick times the filter, the windower and every regist
   const std::string dir = scratch("bench-compute"), out = dir + "/results";
   test::run_tool(dir, "bench", {"bench", "compute", "--quick", "--out", out});
   check_folder(out, "compute.svg", "bench compute --quick");
-  const auto rows = read_csv(out + "/results.csv");
+  const auto rows = read_csv_rows(out + "/results.csv");
   // Every feature set the registry lists is there, by name (`myoflow features list`).
   const std::string listed = test::run_tool(dir, "list", {"features", "list"});
   std::size_t sets = 0;
@@ -107,7 +107,7 @@ TEST_CASE("bench inference --quick times the ConvNet, the TSD DNN and the LDA pe
   const std::string dir = scratch("bench-inference"), out = dir + "/results";
   test::run_tool(dir, "bench", {"bench", "inference", "--quick", "--out", out});
   check_folder(out, "inference.svg", "bench inference --quick");
-  const auto rows = read_csv(out + "/results.csv");
+  const auto rows = read_csv_rows(out + "/results.csv");
   std::map<std::string, Row> by;
   for (const auto& r : rows) by[r.at("model") + "/" + r.at("batch")] = r;
   for (const char* k : {"convnet/1", "tsd_dnn/1", "lda_tsd/1"}) {
@@ -128,7 +128,7 @@ TEST_CASE("bench adapt --quick runs one SCADANN adaptation on the bundled record
   const std::string printed =
       test::run_tool(dir, "bench", {"bench", "adapt", "--quick", "--out", out, "--work-dir", dir + "/work"});
   check_folder(out, "adapt.svg", "bench adapt --quick");
-  const auto rows = read_csv(out + "/results.csv");
+  const auto rows = read_csv_rows(out + "/results.csv");
   REQUIRE(rows.size() == 1);
   const auto& r = rows[0];
   CHECK(r.at("arch") == "tsd-dnn");

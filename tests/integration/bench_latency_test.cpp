@@ -81,7 +81,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
     for (const auto& r : records) markers += r.payload ? 0 : 1;
     CHECK(markers == 1);
   }
-  const auto runs = test::read_csv(out + "/runs.csv");
+  const auto runs = test::read_csv_rows(out + "/runs.csv");
   REQUIRE(runs.size() == 2);
   for (const auto& r : runs) {
     CAPTURE(r.at("run"));
@@ -93,7 +93,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
     CHECK(r.at("max_abs_residual_ns") == "0");
   }
   // A line per series per run: 4 compute, 4 hops, end to end.
-  const auto results = test::read_csv(out + "/results.csv");
+  const auto results = test::read_csv_rows(out + "/results.csv");
   CHECK(results.size() == 2 * 9);
   std::size_t hops = 0;
   for (const auto& r : results) {

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "myoflow/runtime/csv.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
 
@@ -23,21 +24,14 @@ namespace myoflow::test {
 /// One line of a results CSV the tools write, by column name.
 using CsvRow = std::map<std::string, std::string>;
 
-/// A CSV with a header line, as the bench commands write it (no quoted commas in these files).
-inline std::vector<CsvRow> read_csv(const std::string& path) {
-  std::istringstream in(runtime::read_file(path));
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> keys;
-  std::stringstream hs(line);
-  for (std::string k; std::getline(hs, k, ',');) keys.push_back(k);
+/// A CSV the tools write (runtime/csv.hpp), each row by column name.
+inline std::vector<CsvRow> read_csv_rows(const std::string& path) {
+  const runtime::CsvTable t = runtime::read_csv(path);
   std::vector<CsvRow> rows;
-  while (std::getline(in, line)) {
+  for (const auto& f : t.rows) {
     CsvRow row;
-    std::stringstream ss(line);
-    std::string v;
-    for (std::size_t i = 0; i < keys.size() && std::getline(ss, v, ','); ++i) row[keys[i]] = v;
-    rows.push_back(row);
+    for (std::size_t i = 0; i < t.columns.size(); ++i) row[t.columns[i]] = f[i];
+    rows.push_back(std::move(row));
   }
   return rows;
 }

@@ -23,6 +23,7 @@
 #include "myoflow/ingest/source.hpp"
 #include "myoflow/pipeline/check.hpp"
 #include "myoflow/pipeline/launcher.hpp"
+#include "myoflow/runtime/csv.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -226,21 +227,17 @@ struct StageRow {
 };
 
 std::vector<StageRow> read_stages_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(Exit::data, "cannot read {}: did the sink run with records=?", path);
+  if (!std::filesystem::exists(path)) throw Error(Exit::data, "cannot read {}: did the sink run with records=?", path);
+  const runtime::CsvTable t = runtime::read_csv(path);
+  if (t.columns.size() != 10) throw Error(Exit::data, "{}: {} columns where the sink writes 10", path, t.columns.size());
   std::vector<StageRow> rows;
-  std::string line;
-  std::getline(in, line);
-  for (std::size_t n = 2; std::getline(in, line); ++n) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() != 10) throw Error(Exit::data, "{}:{}: {} fields where 10 were written", path, n, f.size());
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const auto& f = t.rows[r];
     try {
       rows.push_back({static_cast<std::uint32_t>(std::stoul(f[0])), f[1], f[3], f[4], f[2] == "1", std::stoull(f[6]),
                       std::stoull(f[7]), std::stoull(f[8]), std::stoull(f[9])});
     } catch (const std::exception&) {
-      throw Error(Exit::data, "{}:{}: a count is not a number: {}", path, n, line);
+      throw Error(Exit::data, "{}:{}: a count is not a number", path, t.lines[r]);
     }
   }
   return rows;

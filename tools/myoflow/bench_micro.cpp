@@ -13,6 +13,7 @@
 
 #include "bench_report.hpp"
 #include "commands.hpp"
+#include "myoflow/runtime/csv.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/plot/bars.hpp"
@@ -24,33 +25,13 @@ namespace {
 
 using Row = std::map<std::string, std::string>;
 
-// A CSV with a header line (the first that starts with `header_start`: Google Benchmark writes its
-// context lines before it); fields may be "quoted" (it quotes names and labels).
+// The rows of a CSV (runtime/csv.hpp; Google Benchmark's header starts with "name,"), by column.
 std::vector<Row> read_csv(const std::string& path, const std::string& header_start = "") {
-  std::istringstream in(read_file(path));
-  const auto fields = [](const std::string& line) {
-    std::vector<std::string> out(1);
-    bool quoted = false;
-    for (const char c : line) {
-      if (c == '"') quoted = !quoted;
-      else if (c == ',' && !quoted) out.emplace_back();
-      else out.back() += c;
-    }
-    return out;
-  };
-  std::string line;
-  std::vector<std::string> keys;
+  const runtime::CsvTable t = runtime::read_csv(path, header_start);
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const auto f = fields(line);
-    if (keys.empty()) {
-      if (line.rfind(header_start, 0) != 0) continue;
-      keys = f;
-      continue;
-    }
+  for (const auto& f : t.rows) {
     Row r;
-    for (std::size_t i = 0; i < keys.size() && i < f.size(); ++i) r[keys[i]] = f[i];
+    for (std::size_t i = 0; i < t.columns.size(); ++i) r[t.columns[i]] = f[i];
     rows.push_back(std::move(r));
   }
   return rows;

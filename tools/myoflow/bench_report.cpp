@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "commands.hpp"
 #include "myoflow/runtime/process.hpp"
 
@@ -39,10 +40,7 @@ std::string machine_summary(const std::string& work, const std::string& command,
   out += "command: " + command + "\n";
   char cwd[4096] = {};
   if (getcwd(cwd, sizeof cwd - 1) != nullptr) out += std::string("working directory: ") + cwd + "\n";
-  std::time_t now = std::time(nullptr);
-  char date[64] = {};
-  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
-  out += std::string("date: ") + date + "\n";
+  out += "date: " + runtime::utc_now_iso8601() + "\n";
   utsname u{};
   if (uname(&u) == 0)
     out += fmt::format("uname: {} {} {} {} {}\n", u.sysname, u.nodename, u.release, u.version, u.machine);

@@ -21,6 +21,7 @@
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "myoflow/runtime/roudi.hpp"
 #include "myoflow/schemas.hpp"
 
@@ -29,21 +30,13 @@ using namespace runtime;
 
 namespace {
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, sep);)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 std::uint64_t udp_out_datagrams() {
   // /proc/net/snmp has a "Udp:" header line with field names, then a "Udp:" line of values.
   std::ifstream in("/proc/net/snmp");
   std::string names, values, line;
   while (std::getline(in, line))
     if (line.rfind("Udp:", 0) == 0) (names.empty() ? names : values) = line;
-  const auto n = split(names, ' '), v = split(values, ' ');
+  const auto n = split_list(names, ' '), v = split_list(values, ' ');
   for (std::size_t i = 0; i < n.size() && i < v.size(); ++i)
     if (n[i] == "OutDatagrams") return std::stoull(v[i]);
   return 0;
@@ -51,7 +44,7 @@ std::uint64_t udp_out_datagrams() {
 
 std::map<std::string, std::string> parse_result(const std::string& line) {
   std::map<std::string, std::string> r;
-  for (const auto& kv : split(line, ' ')) {
+  for (const auto& kv : split_list(line, ' ')) {
     const auto eq = kv.find('=');
     if (eq != std::string::npos) r[kv.substr(0, eq)] = kv.substr(eq + 1);
     if (eq != std::string::npos) r[kv.substr(0, eq)].erase(r[kv.substr(0, eq)].find_last_not_of("\n") + 1);
@@ -67,8 +60,8 @@ double us(const std::map<std::string, std::string>& r, const std::string& key) {
 }  // namespace
 
 int run_bench_transport(const BenchTransportOptions& o) {
-  const auto sizes = split(o.sizes, ',');
-  const auto paths = split(o.paths, ',');
+  const auto sizes = split_list(o.sizes);
+  const auto paths = split_list(o.paths);
   const std::string dir = results_dir(o.out_dir);
   Roudi roudi;
   if (!roudi_running()) roudi = Roudi::start(default_mempools(), dir);

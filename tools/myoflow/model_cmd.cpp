@@ -19,6 +19,7 @@
 #include "myoflow/runtime/trace.hpp"
 #include "myoflow/runtime/transport.hpp"
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "myoflow/runtime/npy.hpp"
 
 namespace myoflow::tool {
@@ -43,7 +44,7 @@ model::ModelMeta meta_from(const ModelCommonOptions& o, std::size_t n_classes) {
   m.n_channels = o.n_channels;
   m.sample_rate_hz = o.sample_rate_hz;
   m.training_data = o.training_data;
-  m.created_utc = model::utc_now_iso8601();
+  m.created_utc = runtime::utc_now_iso8601();
   m.model_version = o.version;
   return m;
 }

@@ -12,18 +12,10 @@
 #include "myoflow/record/reader.hpp"
 #include "myoflow/record/segments.hpp"
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::tool {
 namespace {
-
-std::string utc(std::int64_t unix_ns) {
-  const std::time_t t = static_cast<std::time_t>(unix_ns / 1'000'000'000);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return b;
-}
 
 const char* reason(record::CloseReason r) {
   switch (r) {
@@ -99,7 +91,7 @@ int run_record_info(const RecordInfoOptions& o) {
     if (s.header_ok) {
       const auto& h = s.header;
       fmt::print("  segment {} of recording {:016x}, created {}, format {}, {} earlier message(s)\n", h.segment,
-                 h.recording_id, utc(h.created_unix_ns), h.format_version, h.first_message);
+                 h.recording_id, runtime::utc_iso8601(h.created_unix_ns), h.format_version, h.first_message);
       for (std::size_t i = 0; i < h.streams.size(); ++i)
         fmt::print("  stream {}: {} ({}, {} bytes, schema version {})\n", i, h.streams[i].topic, h.streams[i].type,
                    h.streams[i].type_bytes, h.streams[i].schema_version);

@@ -20,6 +20,7 @@
 #include "myoflow/model/threads.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 #include "myoflow/runtime/npy.hpp"
 
 namespace myoflow::tool {
@@ -92,7 +93,7 @@ model::ModelMeta meta_for(const DataSpec& spec, const LoadedData& d, const std::
   m.n_channels = d.n_channels;
   m.sample_rate_hz = d.sample_rate_hz;
   m.training_data = training_data;
-  m.created_utc = model::utc_now_iso8601();
+  m.created_utc = runtime::utc_now_iso8601();
   m.model_version = version;
   return m;
 }
@@ -220,7 +221,7 @@ int run_adapt(const AdaptOptions& o) {
   }
   model::ModelMeta meta = f.meta;
   meta.model_version = f.meta.model_version + 1;
-  meta.created_utc = model::utc_now_iso8601();
+  meta.created_utc = runtime::utc_now_iso8601();
   meta.training_data = fmt::format("{} adapted by {} to {}", f.meta.training_data, m, o.target);
   model::save(model::to_model_file(*net, meta), o.out);
   if (!last.m.empty()) adapt::save_optimizer(o.out, last);

@@ -18,6 +18,7 @@
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::adapt {
 namespace {
@@ -65,7 +66,7 @@ const model::ModelFile& OnlineAdapter::serve_calibration() {
   const std::uint64_t v = served_.meta.model_version + 1;
   served_ = calibration_;
   served_.meta.model_version = v;
-  served_.meta.created_utc = model::utc_now_iso8601();
+  served_.meta.created_utc = runtime::utc_now_iso8601();
   serving_calibration_ = true;
   return served_;
 }
@@ -140,7 +141,7 @@ void OnlineAdapter::work(OnlineJob job) {
     }
     model::ModelMeta meta = calibration_.meta;
     meta.model_version = job.version;
-    meta.created_utc = model::utc_now_iso8601();
+    meta.created_utc = runtime::utc_now_iso8601();
     meta.training_data = fmt::format("{}; adapted online ({}) on {} windows of the session", calibration_.meta.training_data,
                                      first ? std::string_view("first response: adabn") : method_.name, job.train.size());
     std::erase_if(meta.extra, [](const auto& kv) { return kv.first.starts_with("online_"); });

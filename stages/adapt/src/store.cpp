@@ -14,6 +14,7 @@
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::adapt {
 namespace {
@@ -55,7 +56,7 @@ void append_record(std::vector<std::uint8_t>& out, std::uint8_t type, std::span<
 // "2026-12-14T13:46:27Z" -> "20261214T134627Z": safe in a file name.
 std::string stamp() {
   std::string s;
-  for (char c : model::utc_now_iso8601())
+  for (char c : runtime::utc_now_iso8601())
     if (c != '-' && c != ':') s += c;
   return s;
 }

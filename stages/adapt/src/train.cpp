@@ -10,6 +10,7 @@
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/model/adam.hpp"
 #include "myoflow/runtime/error.hpp"
+#include "myoflow/runtime/text.hpp"
 
 namespace myoflow::adapt {
 
@@ -70,7 +71,7 @@ void save_optimizer(const std::string& model_path, const model::AdamState& s) {
   f.meta.architecture = "adam-state";
   f.meta.class_names = {"none"};  // the container asks for one; a state has no classes
   f.meta.extra = {{"lr", fmt::format("{:.17g}", s.lr)}, {"step", std::to_string(s.step)}};
-  f.meta.created_utc = model::utc_now_iso8601();
+  f.meta.created_utc = runtime::utc_now_iso8601();
   f.tensors.push_back({"m", {static_cast<std::uint32_t>(s.m.size())}, s.m});
   f.tensors.push_back({"v", {static_cast<std::uint32_t>(s.v.size())}, s.v});
   model::save(f, model_path + ".adam");

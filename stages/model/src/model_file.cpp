@@ -481,13 +481,4 @@ ModelFile load(const std::filesystem::path& path, Trust trust) {
   return parse(bytes, origin);
 }
 
-std::string utc_now_iso8601() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  const std::size_t len = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return std::string(buf, len);
-}
-
 }  // namespace myoflow::model

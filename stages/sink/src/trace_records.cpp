@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "myoflow/runtime/csv.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::sink {
@@ -65,14 +66,7 @@ template <class T> T field(const std::string& text, std::size_t index, const cha
 }  // namespace
 
 TraceRecord parse_record(const std::string& line) {
-  std::vector<std::string> f;
-  std::size_t start = 0;
-  while (true) {
-    const auto comma = line.find(',', start);
-    f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
+  const std::vector<std::string> f = runtime::csv_fields(line);
   if (f.size() != record_fields)
     throw Error(Exit::data, "{} fields where a trace record has {}", f.size(), record_fields);
   TraceRecord r;

@@ -345,14 +345,6 @@ TEST_CASE("a 205,645-parameter model, the ConvNet's size, fits a 1 MiB ModelUpda
   CHECK(serialize(m).size() < 1048576);
 }
 
-TEST_CASE("utc_now_iso8601 is YYYY-MM-DDTHH:MM:SSZ") {
-  const std::string t = utc_now_iso8601();
-  REQUIRE(t.size() == 20);
-  CHECK(t[4] == '-');
-  CHECK(t[10] == 'T');
-  CHECK(t[19] == 'Z');
-}
-
 TEST_CASE("load refuses a model file that another user could have written, unless allowed explicitly") {
   namespace fs = std::filesystem;
   const auto dir = fs::temp_directory_path() / ("myoflow-model-trust-test-" + std::to_string(::getpid()));

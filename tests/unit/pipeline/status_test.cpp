@@ -98,7 +98,6 @@ TEST_CASE("the live view counts rate, drops, gaps and latency from StageStats, p
   const std::string none = StatusBoard::json_line("t", *board.find("sink"), 0);
   CHECK(none.find("\"compute_p50_us\":null") != std::string::npos);
   CHECK(none.find("\"exit_code\":null") != std::string::npos);
-  CHECK(json_quote("a\nb\\") == "\"a\\u000ab\\\\\"");
 }
 
 }  // TEST_SUITE

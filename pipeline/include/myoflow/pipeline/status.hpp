@@ -79,9 +79,6 @@ class StatusBoard {
   std::vector<Last> last_;
 };
 
-/// s as a JSON string literal (quotes and escapes included).
-std::string json_quote(const std::string& s);
-
 /// A topic the monitor reads beside StageStats: type "Prediction" or "LoopEvent", over the
 /// transport its producer uses ("iox" or "dds").
 struct WatchedTopic {

@@ -72,7 +72,7 @@ struct ModelMeta {
   std::uint32_t n_channels = 0;
   double sample_rate_hz = 0.0;
   std::string training_data;
-  std::string created_utc;  // utc_now_iso8601() when made
+  std::string created_utc;  // runtime::utc_now_iso8601() when made
   std::uint64_t model_version = 0;
   std::vector<std::pair<std::string, std::string>> extra;  // other keys, unique, none of the above
 
@@ -124,8 +124,5 @@ void require_trusted(const std::filesystem::path& path);
 /// Reads and parses a model file; origin is the path. Checks it first (require_trusted) unless
 /// trust is Trust::any or MYOFLOW_ALLOW_UNTRUSTED_MODELS=1. Throws Error(Exit::data).
 ModelFile load(const std::filesystem::path& path, Trust trust = Trust::checked);
-
-/// Now, UTC, as "YYYY-MM-DDTHH:MM:SSZ".
-std::string utc_now_iso8601();
 
 }  // namespace myoflow::model
