@@ -357,15 +357,15 @@ void calibrate_missing_models(const pipeline::Graph& g, const pipeline::CheckRes
         if (e.to_node == feats->id)
           for (const auto& m : g.nodes)
             if (m.id == e.from_node && m.stage == "filter") ex.filter = "streaming";
-    ex.out_dir = work + "/calibration-" + n.id;
+    const std::string ex_dir = work + "/calibration-" + n.id;
     log::info("infer node '{}': {} does not exist; calibrating an LDA on {} ({} features, filter {}) into it", n.id,
               model, source, ex.sets.front(), ex.filter);
-    if (const int code = run_extract(ex); code != 0)
+    if (const int code = run_extract(ex, ex_dir); code != 0)
       throw Error(static_cast<Exit>(code), "calibrating infer node '{}': extracting {} failed", n.id, source);
     const auto info = ingest::open_source(source)->info();
     FitLdaOptions fl;
-    fl.features = ex.out_dir + "/" + ex.sets.front() + ".npy";
-    fl.labels = ex.out_dir + "/labels.npy";
+    fl.features = ex_dir + "/" + ex.sets.front() + ".npy";
+    fl.labels = ex_dir + "/labels.npy";
     fl.out = model;
     fl.common.feature_set = ex.sets.front();
     fl.common.filter = ex.filter;

@@ -219,9 +219,8 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
     ex.source = std::string("bundled:?split=") + split + cycles;
     ex.sets = o.quick ? std::vector<std::string>{"tsd"} : std::vector<std::string>{"tsd", "spectrogram"};
     ex.filter = "reference";
-    ex.out_dir = work + "/" + split;
-    run_extract(ex);
-    *folder = ex.out_dir;
+    *folder = work + "/" + split;
+    run_extract(ex, *folder);
   }
   std::vector<std::string> args = {"--source",       source,
                                    "--target",       target,

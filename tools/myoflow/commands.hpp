@@ -6,10 +6,24 @@
 #include <string>
 #include <vector>
 
-#include "data.hpp"
+#include "myoflow/eval/data.hpp"
+#include "myoflow/eval/extract.hpp"
+#include "myoflow/eval/protocols.hpp"
 #include "myoflow/pipeline/graph.hpp"
 
 namespace myoflow::tool {
+
+// The harness's data and protocol types, under the names the commands use.
+using eval::DataSpec;
+using eval::LoadedData;
+using eval::load_data;
+using eval::load_sets;
+using eval::with_classes;
+using eval::spec_from_model;
+using eval::labelled_only;
+using eval::make_network;
+using eval::as_matrix;
+using eval::lda_accuracy;
 
 /// A folder for logs: `requested` (created), or a new /tmp/<prefix>-XXXXXX.
 std::string make_work_dir(const std::string& requested, const char* prefix);
@@ -79,29 +93,10 @@ struct FeaturesCheckOptions {
 };
 int run_features_check(const FeaturesCheckOptions& o);
 
-struct ExtractOptions {
-  std::string source;              // a source URI (see docs/ingest.md)
-  std::vector<std::string> sets = {"spectrogram"};
-  std::vector<std::string> options;
-  std::vector<std::string> plugins;
-  std::string filter = "streaming";  // streaming | reference | none
-  double window_ms = 150, hop_ms = 50, block_ms = 10;
-  std::string out_dir;
-};
-int run_extract(const ExtractOptions& o);
-/// What run_extract writes, in memory: per set, (windows x shape) float32 values.
-struct Extracted {
-  std::vector<std::string> set_names;
-  std::vector<std::vector<std::size_t>> shapes;   // per set, one window's shape
-  std::vector<std::vector<float>> values;         // per set
-  std::vector<std::int32_t> labels;               // per window
-  std::vector<std::int32_t> windows;              // per window: session, recording, k, first sample
-  std::string description;
-  std::uint32_t n_channels = 0;
-  double sample_rate_hz = 0, signal_s = 0, elapsed_s = 0;
-  std::size_t recordings = 0;
-};
-Extracted extract(const ExtractOptions& o);
+using eval::ExtractOptions;
+using eval::Extracted;
+/// `myoflow extract`: eval::extract, written into out_dir as <set>.npy, labels.npy, windows.npy.
+int run_extract(const ExtractOptions& o, const std::string& out_dir);
 
 /// What a model file says about the data it reads (model_file.hpp ModelMeta).
 struct ModelCommonOptions {
@@ -188,25 +183,7 @@ struct AdaptOptions {
 };
 int run_adapt(const AdaptOptions& o);
 
-struct EvaluateOptions {
-  std::string protocol = "kanoga-crossday";  // protocol_names()
-  std::string data;                          // the dataset's root folder (3dc-within: or a bundle)
-  std::vector<int> participants = {1, 2, 3, 4, 5};          // 3dc-within
-  std::vector<std::string> archs;                           // 3dc-within (default: every classifier)
-  std::vector<int> subjects = {1, 2, 3};                    // kanoga-crossday
-  std::vector<int> days = {2, 3, 5, 8, 12, 16, 20, 25, 30};  // kanoga-crossday
-  std::vector<std::string> methods;                         // kanoga-crossday (default: all)
-  std::uint64_t seed = 1;
-  int max_epochs = 0;
-  bool quick = false;  // one participant, few cycles/days, 3 epochs: seconds, for CI
-  bool lists_given = false;  // --participants/--subjects/--days given: --quick keeps them (else it takes the first)
-  bool participants_given = false;  // longterm3dc: --participants given (else every folder found)
-  int jobs = 2;        // participants run in parallel on this many threads (same results)
-  std::string paper_dir;  // the paper's tables; "": the repository's tools/myoflow/paper
-  std::string out_dir = "results/evaluate";
-  std::string pace = "x4";                   // kanoga-live: the ingest's pace
-  std::string policy = "start:10,every:10";  // kanoga-live: adapt.policy
-};
+using EvaluateOptions = eval::ProtocolOptions;
 /// The protocols run_evaluate knows.
 const std::vector<std::string>& protocol_names();
 int run_evaluate(const EvaluateOptions& o);

@@ -18,7 +18,6 @@
 #include "myoflow/eval/jobs.hpp"
 #include "eval_protocols.hpp"
 #include "myoflow/eval/report.hpp"
-#include "data.hpp"
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/train.hpp"
 #include "myoflow/model/classifier.hpp"
@@ -97,7 +96,6 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
 
 int run_kanoga_live(const EvaluateOptions& given) {
   EvaluateOptions o = given;
-  if (o.data == "bundled") o.data = MYOFLOW_BUNDLED_KANOGA;
   const std::string method = o.methods.empty() ? "scadann-bn" : o.methods.front();
   if (o.methods.size() > 1) throw Error(Exit::usage, "kanoga-live runs one method (--methods {})", method);
   std::vector<int> subjects = o.subjects, days = o.days;
@@ -163,7 +161,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
         rows[si][di].tail_served = tail->second.served_percent() / 100;
       }
     }
-    const SubjectResult r = kanoga_subject(o, offline, days, s, progress);
+    const eval::SubjectResult r = eval::kanoga_subject(o, offline, days, s, progress);
     for (std::size_t di = 0; di < days.size(); ++di) {
       rows[si][di].off_none = r.acc.at("none").at(di);
       rows[si][di].off_method = r.acc.at(twin).at(di);

@@ -130,7 +130,8 @@ int main(int argc, char** argv) {
   ex_cmd->add_option("--window-ms", ex.window_ms, "window length")->capture_default_str();
   ex_cmd->add_option("--hop-ms", ex.hop_ms, "hop between windows")->capture_default_str();
   ex_cmd->add_option("--block-ms", ex.block_ms, "block length, as the ingest stage cuts")->capture_default_str();
-  ex_cmd->add_option("--out", ex.out_dir, "output folder")->required();
+  std::string ex_out;
+  ex_cmd->add_option("--out", ex_out, "output folder")->required();
 
   auto* feat = app.add_subcommand("features", "feature sets: list them, check one against reference arrays");
   feat->require_subcommand(1);
@@ -371,7 +372,7 @@ int main(int argc, char** argv) {
     if (ex_cmd->parsed()) {
       ex.sets = features::split_list(ex_sets);
       ex.options = features::split_list(ex_options);
-      return tool::run_extract(ex);
+      return tool::run_extract(ex, ex_out);
     }
     if (feat_list->parsed()) return tool::run_features_list(list_plugins);
     if (model_info->parsed()) return tool::run_model_info(info_path);

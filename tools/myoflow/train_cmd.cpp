@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "data.hpp"
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/adapt/registry.hpp"

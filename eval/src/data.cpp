@@ -1,4 +1,4 @@
-#include "data.hpp"
+#include "myoflow/eval/data.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -6,14 +6,14 @@
 
 #include <Eigen/Core>
 
-#include "commands.hpp"
+#include "myoflow/eval/extract.hpp"
 #include "myoflow/adapt/extracted.hpp"
 #include "myoflow/model/convnet.hpp"
 #include "myoflow/model/lda.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
 #include "myoflow/runtime/error.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 namespace {
 void finish(LoadedData& out, const std::vector<std::int32_t>& classes, const std::string& what) {
@@ -138,4 +138,4 @@ double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std
   return test.size() > 0 ? static_cast<double>(right) / static_cast<double>(test.size()) : 0.0;
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

@@ -14,7 +14,7 @@
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/model/network.hpp"
 
-namespace myoflow::tool {
+namespace myoflow::eval {
 
 struct DataSpec {
   std::string source;                 // a source URI, or a folder written by `myoflow extract`
@@ -63,4 +63,4 @@ Eigen::MatrixXd as_matrix(const adapt::Examples& e);
 /// Accuracy of an LDA fitted on `train` (labelled windows), on `test`.
 double lda_accuracy(const adapt::Dataset& train, const adapt::Dataset& test, std::size_t classes);
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval

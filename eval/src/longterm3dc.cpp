@@ -6,7 +6,7 @@
 // one training cycle only) and their later days move down one index, as here. Sessions are
 // ordered by number, never by listing order. Batch sizes are the ones the authors' scripts pass
 // for this dataset (reference_batch below); early stopping is on a seeded 10 % (the methods:
-// their own validation splits, eval_methods.cpp).
+// their own validation splits, methods.cpp).
 
 #include <algorithm>
 #include <filesystem>
@@ -16,18 +16,16 @@
 
 #include <fmt/format.h>
 
-#include "data.hpp"
+#include "myoflow/eval/data.hpp"
 #include "myoflow/eval/jobs.hpp"
 #include "myoflow/eval/methods.hpp"
-#include "eval_protocols.hpp"
+#include "myoflow/eval/protocols.hpp"
 #include "myoflow/eval/report.hpp"
 #include "myoflow/adapt/methods.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 
-namespace myoflow::tool {
-
-using namespace eval;  // the harness (eval/): jobs, methods, reports, statistics, delays
+namespace myoflow::eval {
 
 namespace {
 
@@ -61,7 +59,7 @@ std::vector<Net> selected_nets(const std::vector<std::string>& archs) {
   return out;
 }
 
-std::vector<std::string> selected_methods(const EvaluateOptions& o, std::vector<std::string> defaults) {
+std::vector<std::string> selected_methods(const ProtocolOptions& o, std::vector<std::string> defaults) {
   const std::vector<std::string> m = o.methods.empty() ? defaults : o.methods;
   if (std::find(m.begin(), m.end(), "none") == m.end())
     throw Error(Exit::usage, "--methods must include none: every table compares against no calibration");
@@ -74,7 +72,7 @@ std::vector<std::string> selected_methods(const EvaluateOptions& o, std::vector<
 /// Participants (every folder found but 10 and 11, or --participants) and, per participant, its
 /// days: the numbers T of its Training<T> folders, in order, the authors' dropped day 1 of
 /// Participant0 and Participant2 left out.
-std::vector<int> participants_of(const EvaluateOptions& o) {
+std::vector<int> participants_of(const ProtocolOptions& o) {
   if (o.participants_given) return o.participants;
   std::set<int> found;
   std::error_code ec;
@@ -94,7 +92,7 @@ std::vector<int> participants_of(const EvaluateOptions& o) {
   return out;
 }
 
-std::vector<int> days_of(const EvaluateOptions& o, int participant) {
+std::vector<int> days_of(const ProtocolOptions& o, int participant) {
   std::set<int> t;
   const auto dir = std::filesystem::path(o.data) / fmt::format("Participant{}", participant);
   std::error_code ec;
@@ -112,7 +110,7 @@ std::vector<int> days_of(const EvaluateOptions& o, int participant) {
 }
 
 struct Loader {
-  const EvaluateOptions& o;
+  const ProtocolOptions& o;
   int participant;
   std::vector<std::string> sets;
   /// Both feature sets of one session (cycles/gestures apply to training sessions only).
@@ -126,7 +124,7 @@ struct Loader {
   }
 };
 
-std::unique_ptr<model::Network> train_on(const Net& n, const LoadedData& d, std::size_t classes, const EvaluateOptions& o,
+std::unique_ptr<model::Network> train_on(const Net& n, const LoadedData& d, std::size_t classes, const ProtocolOptions& o,
                                          std::shared_ptr<model::AdamState>* optimizer) {
   auto net = make_network(n.key, d.shape, classes, o.seed);
   adapt::FitConfig f = adapt::fit_config(supervised_batch);
@@ -152,7 +150,7 @@ using Scores = std::map<std::string, std::map<std::string, double>>;  // group -
 
 double run_one(const std::string& m, const Net& n, model::Network& base, const LoadedData& shape_of,
                std::size_t classes, const adapt::Dataset& source, const LoadedData& target, const adapt::Dataset& test,
-               std::vector<adapt::Dataset>& replay, std::shared_ptr<model::AdamState> opt, const EvaluateOptions& o,
+               std::vector<adapt::Dataset>& replay, std::shared_ptr<model::AdamState> opt, const ProtocolOptions& o,
                bool per_recording) {
   auto net = copy_of(n, base, shape_of, classes, o.seed);
   const adapt::Dataset target_labelled = adapt::kept(target.data, target.data.y);
@@ -200,7 +198,7 @@ void report_groups(Report& report, const std::string& protocol, const std::vecto
 
 }  // namespace
 
-int run_longterm3dc_offline(const EvaluateOptions& o) {
+int run_longterm3dc_offline(const ProtocolOptions& o) {
   const std::vector<Net> nets = selected_nets(o.archs);
   const std::vector<std::string> methods = selected_methods(o, paper_methods);
   const std::vector<int> participants = participants_of(o);
@@ -260,7 +258,7 @@ int run_longterm3dc_offline(const EvaluateOptions& o) {
   return 0;
 }
 
-int run_longterm3dc_dynamic(const EvaluateOptions& o) {
+int run_longterm3dc_dynamic(const ProtocolOptions& o) {
   const std::vector<Net> nets = selected_nets(o.archs);
   std::vector<std::string> defaults = paper_methods;
   defaults.insert(defaults.end(), {"recalibration", "recalibration-scadann"});
@@ -361,4 +359,4 @@ int run_longterm3dc_dynamic(const EvaluateOptions& o) {
   return 0;
 }
 
-}  // namespace myoflow::tool
+}  // namespace myoflow::eval
