@@ -84,6 +84,11 @@ std::vector<ParamSpec> specs() {
       ParamSpec::integer("seed", 1, Range::at_least(0), "seed of the adaptation and of the source validation split"),
       ParamSpec::integer("nice", 10, Range::closed(0, 19),
                          "nice increment of the training thread (lower CPU priority than the live path)"),
+      ParamSpec::choice("train_sched", "idle",
+                        {{"idle", "SCHED_IDLE: only the CPU time no live stage wants"},
+                         {"batch", "SCHED_BATCH, with nice"},
+                         {"other", "SCHED_OTHER, with nice (the default class)"}},
+                        "scheduling class of the training thread"),
       ParamSpec::real("guard_max_drop", 0.05, Range::closed(0, 1),
                       "source validation accuracy may drop by at most this (absolute) below the served model and below "
                       "the starting model (model_file)"),
@@ -153,6 +158,9 @@ adapt::OnlineLoopConfig loop_config(const Params& p) {
   o.patience = static_cast<int>(p.integer("patience"));
   o.seed = static_cast<std::uint64_t>(p.integer("seed"));
   o.nice = static_cast<int>(p.integer("nice"));
+  o.sched = p.str("train_sched") == "idle"    ? adapt::OnlineConfig::Sched::idle
+            : p.str("train_sched") == "batch" ? adapt::OnlineConfig::Sched::batch
+                                              : adapt::OnlineConfig::Sched::other;
   o.guard.max_drop = p.real("guard_max_drop");
   o.guard.min_agreement = p.real("guard_min_agreement");
   o.guard.min_class_ratio = p.real("guard_min_class_ratio");

@@ -2,6 +2,7 @@
 
 #include "myoflow/adapt/online_adapter.hpp"
 
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -92,6 +93,13 @@ double OnlineAdapter::source_accuracy_own_bn(const model::ModelFile& m) const {
 void OnlineAdapter::work(OnlineJob job) {
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), cfg_.nice) != 0)
     log::warn("adaptation thread: setpriority failed: {}", std::strerror(errno));
+  // Threads this one starts (the matrix products' helper) inherit the class and the nice value.
+  const int policy = cfg_.sched == OnlineConfig::Sched::idle    ? SCHED_IDLE
+                     : cfg_.sched == OnlineConfig::Sched::batch ? SCHED_BATCH
+                                                                : SCHED_OTHER;
+  sched_param no_priority{};  // the three classes have none
+  if (sched_setscheduler(gettid(), policy, &no_priority) != 0)
+    log::warn("adaptation thread: sched_setscheduler failed: {}; it keeps nice {}", std::strerror(errno), cfg_.nice);
   OnlineResult r;
   const std::int64_t t0 = runtime::now_ns();
   try {

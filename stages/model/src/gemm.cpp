@@ -2,6 +2,11 @@
 
 #include "myoflow/model/threads.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <cstdlib>
@@ -61,8 +66,10 @@ GemmFn kernel() noexcept { return k_avx512 ? &gemm_avx512 : k_avx2 ? &gemm_avx2 
 // the caller does the top half, one helper thread the bottom half. Every element is still one
 // kernel call's FMA chain, so the result does not depend on the split or the thread count.
 // MYOFLOW_THREADS=1 keeps everything on the calling thread. The helper is started on the first
-// large product (so it inherits that thread's scheduling priority, e.g. the adapt stage's nice
-// worker) and sleeps on a condition variable between products; no allocation per product.
+// large product and sleeps on a condition variable between products; no allocation per product.
+// It takes the scheduling class and nice value of the thread whose half it runs, so that the
+// adapt stage's idle-class worker never gets a helper at the live path's priority (the first
+// large product may have come from another thread).
 class RowSplitter {
  public:
   static RowSplitter& instance() {
@@ -88,7 +95,8 @@ class RowSplitter {
         }
         started_ = true;
       }
-      job_ = {m - top, n, k, a + top * lda, lda, b, ldb, bias, c + top * ldc, ldc};
+      job_ = {m - top, n, k, a + top * lda, lda, b, ldb, bias, c + top * ldc, ldc, sched_getscheduler(0),
+              getpriority(PRIO_PROCESS, static_cast<id_t>(gettid()))};
       pending_ = true;
     }
     cv_.notify_one();
@@ -116,18 +124,30 @@ class RowSplitter {
     const float* bias = nullptr;
     float* c = nullptr;
     std::size_t ldc = 0;
+    int policy = SCHED_OTHER, nice = 0;  // the caller's
   };
   RowSplitter() {
     const char* env = std::getenv("MYOFLOW_THREADS");
     enable(!(env != nullptr && std::strcmp(env, "1") == 0));
   }
   void loop() {
+    pthread_setname_np(pthread_self(), "myoflow-gemm");  // findable in top, ps -L and /proc
+    policy_ = sched_getscheduler(0);  // what it inherited from the thread that started it
+    nice_ = getpriority(PRIO_PROCESS, static_cast<id_t>(gettid()));
     std::unique_lock lock(mu_);
     for (;;) {
       cv_.wait(lock, [this] { return pending_ || stop_; });
       if (stop_) return;
       const Job j = job_;
       lock.unlock();
+      if (j.policy != policy_ || j.nice != nice_) {
+        // Best effort: an unprivileged thread cannot raise its priority again, and then stays lower.
+        sched_param none{};
+        if (j.policy >= 0) (void)sched_setscheduler(0, j.policy, &none);
+        (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), j.nice);
+        policy_ = j.policy;
+        nice_ = j.nice;
+      }
       kernel()(j.m, j.n, j.k, j.a, j.lda, j.b, j.ldb, j.bias, j.c, j.ldc);
       lock.lock();
       pending_ = false;
@@ -136,6 +156,7 @@ class RowSplitter {
   }
 
   std::atomic<bool> enabled_{false};
+  int policy_ = SCHED_OTHER, nice_ = 0;  // the helper's own, as last set (its thread only)
   bool started_ = false, pending_ = false, stop_ = false;
   Job job_;
   std::mutex use_, mu_;

@@ -4,7 +4,14 @@
 
 #include <doctest/doctest.h>
 
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
 #include <random>
 #include <string>
 #include <vector>
@@ -56,4 +63,32 @@ TEST_CASE("a product split over two threads gives the same bits as one thread") 
   gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, two.data(), n);
   myoflow::model::set_threads(before);
   CHECK(one == two);
+}
+
+TEST_CASE("the product helper runs at the scheduling class and nice value of the thread whose half it takes") {
+  if (std::thread::hardware_concurrency() < 2) return;  // no helper on one core
+  const int before = myoflow::model::threads();
+  myoflow::model::set_threads(2);
+  const std::size_t m = 301, n = 130, k = 501;  // above the split threshold
+  std::vector<float> a(m * k, 0.5f), b(k * n, 0.25f), c(m * n);
+  // What the adapt stage's worker does: an idle-class, niced thread runs a large product.
+  std::thread worker([&] {
+    REQUIRE(setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10) == 0);
+    sched_param none{};
+    REQUIRE(sched_setscheduler(0, SCHED_IDLE, &none) == 0);
+    gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, c.data(), n);
+  });
+  worker.join();
+  myoflow::model::set_threads(before);
+  int helpers = 0;
+  for (const auto& t : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::string comm;
+    std::getline(std::ifstream(t.path() / "comm"), comm);
+    if (comm != "myoflow-gemm") continue;
+    ++helpers;
+    const auto tid = static_cast<pid_t>(std::stoi(t.path().filename().string()));
+    CHECK(sched_getscheduler(tid) == SCHED_IDLE);
+    CHECK(getpriority(PRIO_PROCESS, static_cast<id_t>(tid)) == 10);
+  }
+  CHECK(helpers == 1);
 }

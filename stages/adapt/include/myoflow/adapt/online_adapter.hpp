@@ -42,7 +42,11 @@ struct OnlineConfig {
   int max_epochs = 0;              // 0: the method's default
   int patience = 0;
   std::uint64_t seed = 1;
-  int nice = 10;                      // of the worker thread
+  int nice = 10;                      // of the worker thread (and of the product helper it starts)
+  // The worker's scheduling class. idle (SCHED_IDLE): it runs only on a core no live stage
+  // wants, and a waking live stage takes the core at once rather than after the worker's slice;
+  // batch (SCHED_BATCH) and other (SCHED_OTHER) with `nice`, for comparison.
+  enum class Sched { idle, batch, other } sched = Sched::idle;
   // scadann*: the lengths of its relabelling (step 2); unset: the method's own rule (registry.hpp)
   std::optional<relabel::StabilityConfig> heuristic;
   double hop_s = 0.05, window_s = 0.15;  // of the windows (rules in seconds)
