@@ -74,7 +74,7 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
                                    "predictions against {:.2f} % of the served model's (at most {:.2f} points less allowed)",
                                    b.windows, 100 * b.stability, 100 * a.stability, 100 * cfg.max_stability_drop));
     if (b.prior_distance > a.prior_distance + cfg.max_prior_increase)
-      failed.push_back(fmt::format("its predicted class shares on the held-out windows are {:.3f} from the calibration "
+      failed.push_back(fmt::format("its predicted class shares over the session so far are {:.3f} from the calibration "
                                    "prior against {:.3f} for the served model (at most {:.3f} more allowed)",
                                    b.prior_distance, a.prior_distance, cfg.max_prior_increase));
   }
@@ -97,7 +97,7 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
   const std::string numbers_all =
       m.target ? numbers + fmt::format("; held-out session windows {}: kept by the heuristic {:.2f} % -> {:.2f} %, "
-                                       "distance to the class prior {:.3f} -> {:.3f}, entropy {:.3f} -> {:.3f}",
+                                       "distance to the class prior (session so far) {:.3f} -> {:.3f}, entropy {:.3f} -> {:.3f}",
                                        m.candidate_target.windows, 100 * m.served_target.stability,
                                        100 * m.candidate_target.stability, m.served_target.prior_distance,
                                        m.candidate_target.prior_distance, m.served_target.entropy,
