@@ -129,11 +129,12 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmak
 install(FILES ${PROJECT_BINARY_DIR}/myoflowConfig.cmake ${PROJECT_BINARY_DIR}/myoflowConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/myoflow)
 # The programs: the tool, the stages, the bundle writer and the benchmarks (not the test programs).
+# OPTIONAL: a tree built for some targets only (CI's sanitizer tree) installs what it built.
 install(TARGETS myoflow myoflow-adapt myoflow-features myoflow-filter myoflow-infer myoflow-ingest myoflow-bundle
-                myoflow-record myoflow-relabel myoflow-relay myoflow-sink)
+                myoflow-record myoflow-relabel myoflow-relay myoflow-sink OPTIONAL)
 if(MYOFLOW_BUILD_BENCH)
   install(TARGETS myoflow-bench-compute myoflow-bench-inference myoflow-bench-pingpong myoflow-bench-raw-iox
-                  myoflow-bench-raw-dds myoflow-bench-adapt)
+                  myoflow-bench-raw-dds myoflow-bench-adapt OPTIONAL)
 endif()
 install(FILES deploy/cyclonedds-shm.xml deploy/cyclonedds-udp.xml deploy/roudi.toml
   DESTINATION ${CMAKE_INSTALL_DATADIR}/myoflow)

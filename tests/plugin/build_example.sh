@@ -14,7 +14,12 @@ cmake --build "$scratch/build" > "$scratch/build.log"
 test -f "$scratch/build/libmyoflow_feature_mav_ratio.so"
 echo "built $scratch/build/libmyoflow_feature_mav_ratio.so against $prefix"
 
-cmake -S "$src/examples/stage" -B "$scratch/stage" -DCMAKE_PREFIX_PATH="$prefix" > "$scratch/stage-configure.log"
+# The libraries of a sanitizer build are instrumented: a program that links them needs the same flags.
+sanitize=()
+if grep -q '^MYOFLOW_SANITIZE:BOOL=ON' "$build/CMakeCache.txt"; then
+  sanitize=(-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+fi
+cmake -S "$src/examples/stage" -B "$scratch/stage" -DCMAKE_PREFIX_PATH="$prefix" "${sanitize[@]}" > "$scratch/stage-configure.log"
 cmake --build "$scratch/stage" -j2 > "$scratch/stage-build.log"
 cp "$scratch/stage/myoflow-gain" "$prefix/bin/"
 "$prefix/bin/myoflow" graph check "$src/examples/stage/gain.yaml"
