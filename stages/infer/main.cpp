@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "myoflow/infer/stage_params.hpp"
 #include "myoflow/infer/decision.hpp"
 #include "myoflow/infer/model_worker.hpp"
 #include "myoflow/model/classifier.hpp"
@@ -32,25 +33,6 @@ using namespace myoflow;
 using namespace myoflow::runtime;
 
 namespace {
-
-std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "features", "input topic of FeatureFrames", "in", "FeatureFrame");
-  auto out = port_params("out", "predictions", "output topic of Predictions", "out", "Prediction");
-  auto model = port_params("model", "model", "topic of ModelUpdates (hot swap)", "in", "ModelUpdate");
-  s.insert(s.end(), out.begin(), out.end());
-  s.insert(s.end(), model.begin(), model.end());
-  s.insert(s.end(), {
-                        {"model_file", "", "model to serve from the start (myoflow model info shows one)", true},
-                        ParamSpec::flag("allow_untrusted_model", false,
-                                        "load model_file even where another user could have written it (docs/reliability.md)"),
-                        ParamSpec::real("reject_below", 0, Range{0, 1, false, true},
-                                        "top probability below which the decision is 'none' (-1); 0 = off"),
-                        ParamSpec::integer("vote", 1, Range::at_least(1), "majority vote over the last N decisions; 1 = off"),
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
-                    });
-  return s;
-}
 
 void run(Node& node) {
   const Params& p = node.params();
@@ -166,5 +148,5 @@ void run(Node& node) {
 
 int main(int argc, char** argv) {
   return run_stage(argc, argv, "myoflow-infer", "Classifies each window with the current model; swaps models live.",
-                   specs(), run);
+                   infer::stage_params(), run);
 }

@@ -19,6 +19,7 @@
 #include <memory>
 
 #include "myoflow/record/sample_pack.hpp"
+#include "myoflow/record/stage_params.hpp"
 #include "myoflow/record/writer.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -30,68 +31,6 @@ using namespace myoflow;
 using namespace myoflow::runtime;
 
 namespace {
-
-// One more than this and a node's StageStats (8 ports, its own stats output among them) would
-// leave an input out.
-constexpr int max_inputs = 7;
-
-std::vector<ParamChoice> type_choices() {
-  std::vector<ParamChoice> c;
-  msg::for_each_topic_type([&]<class T>() { c.push_back({std::string(msg::TypeTraits<T>::name), "a topic of that type"}); });
-  return c;
-}
-
-std::vector<ParamSpec> specs() {
-  std::vector<ParamSpec> s;
-  for (int i = 0; i < max_inputs; ++i) {
-    const std::string port = fmt::format("in{}", i);
-    auto p = port_params(port, i == 0 ? "raw" : "", fmt::format("topic to record{}", i == 0 ? "" : "; empty: none"),
-                         "in", "$" + port + ".type");
-    for (auto& q : p)
-      if (q.key == port + ".depth") q.default_value = "64";  // the disk's hiccups wait here, not in drops
-    s.insert(s.end(), p.begin(), p.end());
-    s.push_back(ParamSpec::choice(port + ".type", "SampleBlock", type_choices(), "type of " + port));
-  }
-  s.push_back({"dir", "recording", "folder of the segments (created if missing)"});
-  s.push_back({"file_name", "rec", "segment name: <dir>/<file_name>-<NNNNNN>.myorec"});
-  s.push_back({"fsync", "interval:1000", "when to fdatasync: none, every:<n messages>, interval:<ms>"});
-  s.push_back(ParamSpec::real("rotate_mb", 256, Range::at_least(0),
-                              "start a new segment before one grows past this many MiB; 0 = never"));
-  s.push_back(ParamSpec::real("rotate_s", 0, Range::at_least(0), "start a new segment after this many seconds; 0 = never"));
-  s.push_back(ParamSpec::integer("index_every", 256, Range::closed(1, record::max_index_every), "messages per index record"));
-  s.push_back({"graph", "", "graph file to copy into each segment's header (its description)"});
-  s.push_back(ParamSpec::flag("stop_at_end", true, "stop once every input has delivered its end of stream"));
-  return s;
-}
-
-// What the header's description says: who wrote the recording, with which parameters, from which graph.
-std::string description(const Node& node, const std::vector<ParamSpec>& sp) {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  std::string t = fmt::format("writer: myoflow-record\nnode: {}\nstage_id: {}\nhost: {}\npid: {}\nparams:\n", node.name(),
-                              node.stage_id(), host, getpid());
-  for (const auto& s : sp) {
-    const std::string port = s.key.substr(0, s.key.find('.'));  // inN.*: only the ports in use
-    if (port.size() == 3 && port[0] == 'i' && port[1] == 'n' && node.params().str(port).empty()) continue;
-    if (!node.params().str(s.key).empty()) t += fmt::format("  {}: {}\n", s.key, node.params().str(s.key));
-  }
-  if (const std::string& g = node.params().str("graph"); !g.empty()) {
-    std::string text;
-    try {
-      text = read_file(g);
-    } catch (const std::exception& e) {
-      throw Error(Exit::usage, "graph={}: cannot read it to describe the recording: {}", g, e.what());
-    }
-    t += fmt::format("graph_file: {}\ngraph: |\n", g);
-    std::size_t start = 0;
-    while (start < text.size()) {
-      const auto end = std::min(text.find('\n', start), text.size());
-      t += "  " + text.substr(start, end - start) + "\n";
-      start = end + 1;
-    }
-  }
-  return t;
-}
 
 std::int64_t realtime_ns() noexcept {
   timespec ts{};
@@ -109,10 +48,10 @@ struct Input {
 
 void run(Node& node) {
   const Params& p = node.params();
-  const auto sp = specs();
+  const auto sp = record::stage_params();
   std::vector<record::StreamSpec> streams;
   std::vector<std::pair<std::string, std::string>> ports;  // port, type
-  for (int i = 0; i < max_inputs; ++i) {
+  for (int i = 0; i < record::max_inputs; ++i) {
     const std::string port = fmt::format("in{}", i);
     if (p.str(port).empty()) continue;
     const std::string& type = p.str(port + ".type");
@@ -135,7 +74,7 @@ void run(Node& node) {
   cfg.rotate_bytes = record::mebibytes(mb, "rotate_mb");
   cfg.rotate_s = p.real("rotate_s");
   cfg.index_every = p.integer("index_every");
-  cfg.text = description(node, sp);
+  cfg.text = record::recording_description(node.params(), node.name(), node.stage_id(), sp);
   record::Writer writer(cfg, streams);
 
   // One typed drain per input, resolved here once.
@@ -215,5 +154,5 @@ void run(Node& node) {
 
 int main(int argc, char** argv) {
   return run_stage(argc, argv, "myoflow-record", "Records any set of topics to checksummed, append-only segments.",
-                   specs(), run);
+                   record::stage_params(), run);
 }

@@ -16,6 +16,7 @@
 
 #include <cmath>
 
+#include "myoflow/relabel/stage_params.hpp"
 #include "myoflow/relabel/online_relabeller.hpp"
 #include "myoflow/relabel/stability.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -27,33 +28,6 @@ using namespace myoflow;
 using namespace myoflow::runtime;
 
 namespace {
-
-std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "predictions", "input topic of Predictions", "in", "Prediction");
-  auto out = port_params("out", "labels", "output topic of LabelSpans", "out", "LabelSpan");
-  s.insert(s.end(), out.begin(), out.end());
-  s.insert(s.end(), {
-                        ParamSpec::choice("method", "heuristic",
-                                          {{"heuristic", "SCADANN's stability heuristic"}, {"mv", "multiple votes"}},
-                                          "how windows are pseudo-labelled"),
-                        ParamSpec::real("threshold", 0.65, Range::open(0, 1),
-                                        "heuristic: stability threshold theta; 0.85 for 7 classes"),
-                        ParamSpec::real("window_s", 1.5, Range::above(0), "heuristic: stability window W (and the initial window)"),
-                        ParamSpec::real("max_unstable_s", 2, Range::at_least(0), "heuristic: longest instability that is kept"),
-                        ParamSpec::flag("look_back", true, "heuristic: relabel back to the entropy jump on kept transitions"),
-                        ParamSpec::real("look_back_s", 0.5, Range::at_least(0), "heuristic: look-back length"),
-                        ParamSpec::real("mv_half_window_s", 1, Range::above(0), "mv: window before (and after) each window"),
-                        ParamSpec::real("hop_s", 0.05, Range::above(0), "hop between windows (the features' hop)"),
-                        ParamSpec::choice("scope", "session",
-                                          {{"session", "one sequence per session_id"},
-                                           {"recording", "one sequence per recording_id"}},
-                                          "what one sequence of the heuristic is"),
-                        {"dump", "", "at the end write <dump>/probs.npy, offsets.npy, online.npy (labels), windows.npy, versions.npy (model)"},
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
-                    });
-  return s;
-}
 
 void run(Node& node) {
   const Params& p = node.params();
@@ -165,5 +139,5 @@ void run(Node& node) {
 int main(int argc, char** argv) {
   return run_stage(argc, argv, "myoflow-relabel",
                    "Turns the Prediction stream into pseudo-label LabelSpans (stability heuristic or MV) as they are decided.",
-                   specs(), run);
+                   relabel::stage_params(), run);
 }

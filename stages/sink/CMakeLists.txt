@@ -1,4 +1,4 @@
-add_library(myoflow_sink src/latency_report.cpp src/accuracy_report.cpp src/trace_records.cpp src/trace_recorder.cpp
+add_library(myoflow_sink src/stage_params.cpp src/latency_report.cpp src/accuracy_report.cpp src/trace_records.cpp src/trace_recorder.cpp
             src/latency_stats.cpp src/dumps.cpp)
 add_library(myoflow::sink ALIAS myoflow_sink)
 myoflow_export(myoflow_sink sink)

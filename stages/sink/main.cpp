@@ -18,6 +18,7 @@
 
 #include <fmt/ranges.h>
 
+#include "myoflow/sink/stage_params.hpp"
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
@@ -32,24 +33,6 @@ using namespace myoflow;
 using namespace myoflow::runtime;
 
 namespace {
-
-std::vector<ParamSpec> specs() {
-  auto s = port_params("in", "relayed", "input topic", "in", "$type");
-  s.push_back(ParamSpec::choice("type", "SampleBlock",
-                                {{"SampleBlock", "samples"}, {"FeatureFrame", "windows' features"},
-                                 {"Prediction", "decisions"}, {"LabelSpan", "pseudo-labels"}},
-                                "type of the input"));
-  s.push_back(ParamSpec::integer("count", 0, Range::at_least(0),
-                                 "stop after this many messages; 0 = at end of stream or when stopped"));
-  s.push_back(ParamSpec::real("report_s", 1, Range::at_least(0), "seconds between rate lines on stderr; 0 = none"));
-  s.push_back({"dump", "",
-                "at the end write what arrived: FeatureFrame to <dump>/<set>.npy, labels.npy, windows.npy; Prediction to "
-                "<dump>/predictions.npy (per window: session, window index, model version, label, decision)"});
-  s.push_back({"sets", "", "FeatureFrame with dump: names of the feature sets to expect, comma-separated"});
-  s.push_back({"records", "", "write every message's trace to <records>/records.csv and each stage's counters to "
-                              "<records>/stages.csv (myoflow bench latency)"});
-  return s;
-}
 
 // Whether a message carries data, or is only an end-of-stream marker.
 template <class T> bool has_payload(const T& m) {
@@ -172,5 +155,5 @@ void run(Node& node) {
 
 int main(int argc, char** argv) {
   return run_stage(argc, argv, "myoflow-sink", "Reports rate and per-stage, per-hop latency from the data's traces.",
-                   specs(), run);
+                   sink::stage_params(), run);
 }
