@@ -53,14 +53,8 @@ PaperTable read_paper_table(const std::string& dir, const std::string& protocol)
   PaperTable t;
   const std::string path = dir + "/" + protocol + ".csv";
   if (!std::filesystem::exists(path)) return t;
-  // The first comment names the table's source; runtime::read_csv skips comments.
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty() && line[0] == '#') {
-      t.source = line.substr(line.find_first_not_of("# "));
-      break;
-    }
   const runtime::CsvTable csv = runtime::read_csv(path);
+  if (!csv.comments.empty()) t.source = csv.comments.front().substr(csv.comments.front().find_first_not_of("# "));  // the table's source
   const std::vector<std::string> columns = {"group", "row", "mean", "std", "rank", "h0", "dz"};
   if (csv.columns != columns)
     throw Error(Exit::data, "{}: the header is not group,row,mean,std,rank,h0,dz", path);

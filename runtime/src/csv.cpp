@@ -48,6 +48,7 @@ CsvTable read_csv(const std::string& path, std::string_view header_start) {
   bool header = false;
   for (std::size_t n = 1; std::getline(in, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line[0] == '#') t.comments.push_back(line);
     if (line.empty() || line[0] == '#') continue;
     if (!header) {
       if (line.rfind(header_start, 0) != 0) continue;

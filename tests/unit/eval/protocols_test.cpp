@@ -3,6 +3,7 @@
 // trees in the datasets' layouts written from them. Each writes Markdown and CSV with the
 // paper's column, and two jobs give the same tables as one for the same seed.
 
+#include "../support/eval_output.hpp"
 #include "myoflow/eval/protocols.hpp"
 
 #include <doctest/doctest.h>
@@ -19,21 +20,11 @@
 #include "myoflow/ingest/source.hpp"
 
 namespace fs = std::filesystem;
+using myoflow::test::csv_of;
+using myoflow::test::slurp;
+using myoflow::test::TempDir;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const char* what)
-      : path(fs::temp_directory_path() / fmt::format("myoflow-{}-{}", what, ::getpid())) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 // What every protocol run here shares: the --quick mode, the repository's paper tables, the
 // seed; the tool's dispatch sets the same (tools/myoflow/evaluate_cmd.cpp).
@@ -46,17 +37,6 @@ myoflow::eval::ProtocolOptions quick(const std::string& data, const fs::path& ou
   o.out_dir = out.string();
   return o;
 }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-/// The CSV without its floating-point formatting differences: the file as it is (two runs of
-/// the same computation must agree to the byte).
-std::string csv_of(const fs::path& out, const char* protocol) { return slurp(out / (std::string(protocol) + ".csv")); }
 
 /// A 3DC tree with two participants, both the bundled Participant1's train cycles 0-1 and test
 /// cycle 0 (what --quick reads), so two jobs run at once on real EMG.

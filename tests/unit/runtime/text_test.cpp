@@ -56,6 +56,7 @@ TEST_CASE("the CSV reader: header, quoted fields, comments, and a ragged row ref
   CHECK(t.columns == std::vector<std::string>{"name", "value"});
   CHECK(t.at(1, "name") == "y,z");
   CHECK(t.lines[1] == 5);
+  CHECK(t.comments == std::vector<std::string>{"# made by a test"});
   CHECK_THROWS_WITH_AS(t.column("unit"), doctest::Contains("has no column 'unit'; its columns: name, value"), Error);
   const auto context = write_temp("gbench.csv", "context line\nname,iterations\nBM_x,10\n");
   CHECK(read_csv(context, "name,").at(0, "iterations") == "10");

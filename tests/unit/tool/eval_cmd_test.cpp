@@ -15,31 +15,15 @@
 
 #include <fmt/format.h>
 
+#include "../support/eval_output.hpp"
 #include "myoflow/runtime/process.hpp"
 
 namespace fs = std::filesystem;
+using myoflow::test::csv_of;
+using myoflow::test::slurp;
+using myoflow::test::TempDir;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const char* what)
-      : path(fs::temp_directory_path() / fmt::format("myoflow-{}-{}", what, ::getpid())) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// Runs `myoflow <args>` with stdout and stderr to files in `dir`; returns the exit code.
 int run_tool(const std::string& args, const fs::path& dir) {
@@ -49,10 +33,6 @@ int run_tool(const std::string& args, const fs::path& dir) {
   if (rc != 0) MESSAGE(slurp(dir / "stderr"));
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
-
-/// The CSV without its floating-point formatting differences: the file as it is (two runs of
-/// the same computation must agree to the byte).
-std::string csv_of(const fs::path& out, const char* protocol) { return slurp(out / (std::string(protocol) + ".csv")); }
 
 }  // namespace
 

@@ -20,6 +20,7 @@ struct CsvTable {
   std::vector<std::string> columns;
   std::vector<std::vector<std::string>> rows;  // each as long as columns
   std::vector<std::size_t> lines;              // the file's line number of each row, for messages
+  std::vector<std::string> comments;           // the '#' lines, in order, as written
 
   /// The index of a column; Error(data) naming the file and its columns if there is none.
   std::size_t column(std::string_view name) const;
