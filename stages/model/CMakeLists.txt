@@ -10,7 +10,10 @@ myoflow_warnings(myoflow_model)
 # (src/gemm.hpp); it includes no Eigen or standard-library templates, so nothing compiled for
 # AVX2 can be merged into the code the rest of the project runs.
 set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-# Adam's element loop vectorises only when sqrt need not set errno.
+# Element loops vectorise only when sqrt need not set errno (Adam) and a compare or a multiply
+# may be done for lanes whose value is then not selected (LeakyReLU, masks): no value changes,
+# and nothing here reads the floating-point exception flags.
+target_compile_options(myoflow_model PRIVATE -fno-trapping-math)
 set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # The AVX-512F kernel likewise: one translation unit, intrinsics only, called only when the CPU has it.
 set_source_files_properties(src/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")

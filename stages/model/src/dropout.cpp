@@ -19,14 +19,23 @@ ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
     mask_.clear();
     return in;
   }
-  // (draw >> 11) * 2^-53 >= p, as an integer comparison (exact: both sides scaled by 2^53).
-  const auto threshold = static_cast<std::uint64_t>(std::ceil(static_cast<double>(cfg_.p) * 0x1.0p53));
+  // Two decisions per 64-bit draw, one per 32-bit half: u * 2^-32 >= p, as an integer comparison
+  // (exact: both sides scaled by 2^32). The factor is read from a two-entry table, because the
+  // draw is a coin flip and a branch would be mispredicted half the time.
+  const auto threshold = static_cast<std::uint64_t>(std::ceil(static_cast<double>(cfg_.p) * 0x1.0p32));
   const float keep = cfg_.p >= 1.0f ? 0.0f : 1.0f / (1.0f - cfg_.p);
+  const float factor[2] = {0.0f, keep};
   const std::size_t c = in.dims.c;
   const std::size_t spatial = in.dims.h * in.dims.w;
   const std::size_t decisions = cfg_.channel_wise ? in.dims.n * c : in.dims.numel();
   mask_.resize(decisions);
-  for (auto& m : mask_) m = (rng_() >> 11) >= threshold ? keep : 0.0f;
+  std::size_t d = 0;
+  for (; d + 2 <= decisions; d += 2) {
+    const std::uint64_t draw = rng_();
+    mask_[d] = factor[(draw >> 32) >= threshold];
+    mask_[d + 1] = factor[(draw & 0xffffffffu) >= threshold];
+  }
+  if (d < decisions) mask_[d] = factor[(rng_() >> 32) >= threshold];
 
   out_.resize(in.dims);
   float* y = out_.data();

@@ -15,7 +15,12 @@ ConstTensorView LeakyRelu::forward(ConstTensorView in, Mode) {
   const float* x = in.data;
   float* y = out_.data();
   const float s = slope_;
-  for (std::size_t i = 0; i < n; ++i) y[i] = x[i] > 0.0f ? x[i] : s * x[i];  // vectorises to a blend
+  // Both sides computed, then selected: a branch here is mispredicted half the time, and GCC
+  // vectorises only a select (a conditional multiply could trap, so it stays a branch).
+  for (std::size_t i = 0; i < n; ++i) {
+    const float v = x[i], sv = s * v;
+    y[i] = v > 0.0f ? v : sv;
+  }
   return out_.view();
 }
 
@@ -26,7 +31,10 @@ ConstTensorView LeakyRelu::backward(ConstTensorView dy) {
   const float* d = dy.data;
   float* dx = dx_.data();
   const float s = slope_;
-  for (std::size_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? d[i] : s * d[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    const float g = d[i], sg = s * g;
+    dx[i] = y[i] > 0.0f ? g : sg;
+  }
   return dx_.view();
 }
 

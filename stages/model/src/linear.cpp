@@ -20,6 +20,7 @@ Linear::Linear(const LinearConfig& cfg) : cfg_(cfg) {
   bias_grad_.assign(bias_.size(), 0.0f);
   gw_.assign(weight_.size(), 0.0);
   gwf_.assign(weight_.size(), 0.0f);
+  bsum_.assign(bias_.size(), 0.0);
   reserve(1);
 }
 
@@ -32,8 +33,8 @@ void Linear::reserve(std::size_t max_rows) {
 void Linear::prepare() {
   if (cfg_.weight_norm) wn_.compute(weight_.data());
   const std::size_t in = cfg_.in_features, out = cfg_.out_features;
-  for (std::size_t o = 0; o < out; ++o)
-    for (std::size_t i = 0; i < in; ++i) packed_[i * out + o] = weight_[o * in + i];
+  MatrixMap(packed_.data(), static_cast<Eigen::Index>(in), static_cast<Eigen::Index>(out)) =
+      ConstMatrixMap(weight_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(in)).transpose();
   stale_ = false;
 }
 
@@ -60,12 +61,16 @@ ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
   } else {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
-  if (cfg_.bias)
-    for (std::size_t o = 0; o < nout; ++o) {
-      double s = 0.0;
-      for (std::size_t r = 0; r < rows; ++r) s += static_cast<double>(dy.data[r * nout + o]);
-      bias_grad_[o] += static_cast<float>(s);
+  if (cfg_.bias) {
+    // Row by row, so that the inner loop runs along a row; each output's sum is still over
+    // r = 0 .. rows-1 in order.
+    bsum_.assign(nout, 0.0);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const float* dyr = dy.data + r * nout;
+      for (std::size_t o = 0; o < nout; ++o) bsum_[o] += static_cast<double>(dyr[o]);
     }
+    for (std::size_t o = 0; o < nout; ++o) bias_grad_[o] += static_cast<float>(bsum_[o]);
+  }
   dx_.resize(in.dims);
   detail::gemm()(rows, nin, nout, dy.data, nout, weight_.data(), nin, nullptr, dx_.data(), nin);
   return dx_.view();

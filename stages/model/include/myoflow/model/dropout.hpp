@@ -4,8 +4,9 @@
 // shared by all h*w positions) is zeroed with probability p and the survivors are scaled by
 // 1 / (1 - p). Eval mode, or p = 0: the identity, and the input view is returned as it is.
 //
-// Randomness: std::mt19937_64 seeded at construction (reseed() restarts it); one 64-bit draw per
-// decision, kept when (draw >> 11) * 2^-53 >= p. Same seed, same masks, on every platform.
+// Randomness: std::mt19937_64 seeded at construction (reseed() restarts it); each 64-bit draw
+// makes two decisions in order, its high then its low 32 bits u, kept when u * 2^-32 >= p (an odd
+// count's last draw uses only its high half). Same seed, same masks, on every platform.
 //
 // Backward: mask(), the factor (0 or 1/(1-p)) applied to each
 // element (element-wise, rows x c) or each (example, channel) (channel-wise, n x c) in the last

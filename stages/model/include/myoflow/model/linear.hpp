@@ -72,6 +72,7 @@ class Linear {
   std::vector<double> gw_;          // (out, in) backward scratch: dL/d effective weight
   std::vector<float> gwf_;          // the same from the float GEMM
   std::vector<float> dyt_;          // dL/dY transposed, (out, rows)
+  std::vector<double> bsum_;        // (out) backward scratch: dL/d bias of this batch
   Tensor dx_;                       // (rows, in)
   bool stale_ = true;
 };

@@ -5,7 +5,8 @@
 //
 // per output unit o. Learnable: v (the layer's weight shape), g (out, 1, ...). The effective
 // weight w is recomputed from them (PyTorch does it on every forward; here on every train-mode
-// forward and whenever the parameters changed). The norm is accumulated in double.
+// forward and whenever the parameters changed). The norm and <gw, v> are accumulated in double,
+// in eight interleaved partial sums added in a fixed order.
 //
 // Layout: v and w [out][fan_in] row-major, fan_in = the product of all dims but 0 in PyTorch
 // order (conv: in*kh*kw, index (ic*kh + y)*kw + x); g [out].
