@@ -31,6 +31,15 @@ Conv2d::Conv2d(const Conv2dConfig& cfg, std::size_t in_h, std::size_t in_w) : cf
   gwc_.assign(weight_.size(), 0.0f);
   gw_.assign(weight_.size(), 0.0);
   wcol_.assign(weight_.size(), 0.0f);
+  bsum_.assign(bias_.size(), 0.0);
+  // to_col_[pt]: where PyTorch's (o, c, u, t) sits in im2col order [o][(u*kw + t)*in + c].
+  const std::size_t out = cfg.out_channels, cin = cfg.in_channels, kh = cfg.kernel_h, kw = cfg.kernel_w;
+  to_col_.resize(weight_.size());
+  for (std::size_t o = 0; o < out; ++o)
+    for (std::size_t c = 0; c < cin; ++c)
+      for (std::size_t u = 0; u < kh; ++u)
+        for (std::size_t t = 0; t < kw; ++t)
+          to_col_[((o * cin + c) * kh + u) * kw + t] = static_cast<std::uint32_t>(o * fan_in_ + (u * kw + t) * cin + c);
   reserve(1);
 }
 
@@ -45,12 +54,10 @@ void Conv2d::reserve(std::size_t max_batch) {
 
 void Conv2d::prepare() {
   if (cfg_.weight_norm) wn_.compute(weight_.data());
-  const std::size_t out = cfg_.out_channels, in = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
-  for (std::size_t o = 0; o < out; ++o)
-    for (std::size_t c = 0; c < in; ++c)
-      for (std::size_t u = 0; u < kh; ++u)
-        for (std::size_t t = 0; t < kw; ++t)
-          packed_[((u * kw + t) * in + c) * out + o] = weight_[((o * in + c) * kh + u) * kw + t];
+  for (std::size_t pt = 0; pt < weight_.size(); ++pt) wcol_[to_col_[pt]] = weight_[pt];
+  MatrixMap(packed_.data(), static_cast<Eigen::Index>(fan_in_), static_cast<Eigen::Index>(cfg_.out_channels)) =
+      ConstMatrixMap(wcol_.data(), static_cast<Eigen::Index>(cfg_.out_channels), static_cast<Eigen::Index>(fan_in_))
+          .transpose();
   stale_ = false;
 }
 
@@ -97,25 +104,21 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   MatrixMap(dyt_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(rows)) =
       ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(out)).transpose();
   detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, col, fan_in_, nullptr, gwc_.data(), fan_in_);
-  for (std::size_t o = 0; o < out; ++o)
-    for (std::size_t c = 0; c < cin; ++c)
-      for (std::size_t u = 0; u < kh; ++u)
-        for (std::size_t t = 0; t < kw; ++t) {
-          const std::size_t pt = ((o * cin + c) * kh + u) * kw + t, ic = o * fan_in_ + (u * kw + t) * cin + c;
-          gw_[pt] = static_cast<double>(gwc_[ic]);
-          wcol_[ic] = weight_[pt];
-        }
+  for (std::size_t pt = 0; pt < gw_.size(); ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);
   if (cfg_.weight_norm) {
     wn_.backward(gw_.data());
   } else {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
-  if (cfg_.bias)
-    for (std::size_t o = 0; o < out; ++o) {
-      double s = 0.0;
-      for (std::size_t r = 0; r < rows; ++r) s += static_cast<double>(dy.data[r * out + o]);
-      bias_grad_[o] += static_cast<float>(s);
+  if (cfg_.bias) {
+    // Along rows; each output's sum is still over r = 0 .. rows-1 in order.
+    bsum_.assign(out, 0.0);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const float* dyr = dy.data + r * out;
+      for (std::size_t o = 0; o < out; ++o) bsum_[o] += static_cast<double>(dyr[o]);
     }
+    for (std::size_t o = 0; o < out; ++o) bias_grad_[o] += static_cast<float>(bsum_[o]);
+  }
 
   // dcol = dY W (im2col order); with a whole-input kernel it already is dX.
   dx_.resize(in.dims);

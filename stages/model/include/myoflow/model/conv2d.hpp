@@ -21,6 +21,7 @@
 // Not thread-safe; one instance per thread.
 
 #include <cstddef>
+#include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
@@ -90,7 +91,9 @@ class Conv2d {
   std::vector<float> gwc_;          // backward scratch: dL/dW [out][fan_in], im2col order
   std::vector<double> gw_;          // the same in PyTorch order
   std::vector<float> dyt_;          // dL/dY transposed, [out][n*oh*ow]
-  std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order
+  std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order (prepare())
+  std::vector<std::uint32_t> to_col_;  // PyTorch index (o, c, u, t) -> its place in wcol_
+  std::vector<double> bsum_;        // (out) backward scratch: dL/d bias of this batch
   Tensor dcol_;                     // [n*oh*ow][fan_in]
   Tensor dx_;                       // NHWC input dims
   bool stale_ = true;          // packed_/weight_ must be recomputed from the parameters
