@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "bias_gradient.hpp"
 #include "gemm.hpp"
 #include "myoflow/runtime/error.hpp"
 
@@ -110,15 +111,7 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   } else {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
-  if (cfg_.bias) {
-    // Along rows; each output's sum is still over r = 0 .. rows-1 in order.
-    bsum_.assign(out, 0.0);
-    for (std::size_t r = 0; r < rows; ++r) {
-      const float* dyr = dy.data + r * out;
-      for (std::size_t o = 0; o < out; ++o) bsum_[o] += static_cast<double>(dyr[o]);
-    }
-    for (std::size_t o = 0; o < out; ++o) bias_grad_[o] += static_cast<float>(bsum_[o]);
-  }
+  if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, out, bsum_, bias_grad_.data());
 
   // dcol = dY W (im2col order); with a whole-input kernel it already is dX.
   dx_.resize(in.dims);
@@ -154,15 +147,7 @@ void Conv2d::initialise(std::mt19937_64& rng) {
   float* w = cfg_.weight_norm ? wn_.v() : weight_.data();
   for (std::size_t i = 0; i < weight_.size(); ++i) w[i] = u(rng);
   for (auto& b : bias_) b = u(rng);
-  if (cfg_.weight_norm)
-    for (std::size_t o = 0; o < cfg_.out_channels; ++o) {
-      double ss = 0.0;
-      for (std::size_t i = 0; i < fan_in_; ++i) {
-        const double wi = static_cast<double>(w[o * fan_in_ + i]);
-        ss += wi * wi;
-      }
-      wn_.g()[o] = static_cast<float>(std::sqrt(ss));
-    }
+  if (cfg_.weight_norm) wn_.set_g_to_norms();
   stale_ = true;
 }
 

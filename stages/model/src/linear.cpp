@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 
+#include "bias_gradient.hpp"
 #include "gemm.hpp"
 #include "myoflow/runtime/error.hpp"
 
@@ -61,16 +62,7 @@ ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
   } else {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
-  if (cfg_.bias) {
-    // Row by row, so that the inner loop runs along a row; each output's sum is still over
-    // r = 0 .. rows-1 in order.
-    bsum_.assign(nout, 0.0);
-    for (std::size_t r = 0; r < rows; ++r) {
-      const float* dyr = dy.data + r * nout;
-      for (std::size_t o = 0; o < nout; ++o) bsum_[o] += static_cast<double>(dyr[o]);
-    }
-    for (std::size_t o = 0; o < nout; ++o) bias_grad_[o] += static_cast<float>(bsum_[o]);
-  }
+  if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, nout, bsum_, bias_grad_.data());
   dx_.resize(in.dims);
   detail::gemm()(rows, nin, nout, dy.data, nout, weight_.data(), nin, nullptr, dx_.data(), nin);
   return dx_.view();
@@ -82,15 +74,7 @@ void Linear::initialise(std::mt19937_64& rng) {
   float* w = cfg_.weight_norm ? wn_.v() : weight_.data();
   for (std::size_t i = 0; i < weight_.size(); ++i) w[i] = u(rng);
   for (auto& b : bias_) b = u(rng);
-  if (cfg_.weight_norm)
-    for (std::size_t o = 0; o < cfg_.out_features; ++o) {
-      double ss = 0.0;
-      for (std::size_t i = 0; i < cfg_.in_features; ++i) {
-        const double wi = static_cast<double>(w[o * cfg_.in_features + i]);
-        ss += wi * wi;
-      }
-      wn_.g()[o] = static_cast<float>(std::sqrt(ss));
-    }
+  if (cfg_.weight_norm) wn_.set_g_to_norms();
   stale_ = true;
 }
 

@@ -33,6 +33,16 @@ void WeightNorm::compute(float* w) noexcept {
   }
 }
 
+void WeightNorm::set_g_to_norms() noexcept {
+  // One chain in index order, as initialisation always summed (the seeded start models' bits).
+  for (std::size_t o = 0; o < out_; ++o) {
+    const float* vo = v_.data() + o * fan_in_;
+    double ss = 0.0;
+    for (std::size_t i = 0; i < fan_in_; ++i) ss += static_cast<double>(vo[i]) * static_cast<double>(vo[i]);
+    g_[o] = static_cast<float>(std::sqrt(ss));
+  }
+}
+
 void WeightNorm::backward(const double* gw) noexcept {
   for (std::size_t o = 0; o < out_; ++o) {
     const float* vo = v_.data() + o * fan_in_;

@@ -37,6 +37,8 @@ class WeightNorm {
   /// ||v[o]|| from the last compute(), [out].
   const std::vector<double>& norms() const noexcept { return norm_; }
 
+  /// g[o] = ||v[o]||, so that w = v (PyTorch's weight_norm at registration; the layers' initialise()).
+  void set_g_to_norms() noexcept;
   /// Writes the effective weight w [out][fan_in]. A zero row of v gives a non-finite row (as PyTorch).
   void compute(float* w) noexcept;
   /// Adds dL/dg and dL/dv for gw = dL/dw [out][fan_in] (the weight of the last compute()).
