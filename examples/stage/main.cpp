@@ -23,8 +23,7 @@ std::vector<ParamSpec> specs() {
   auto out = port_params("out", "scaled", "output topic of the scaled SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
   s.push_back(ParamSpec::real("gain", 1, Range::closed(-1e6, 1e6), "factor on every sample"));
-  s.push_back(ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                              "before reporting ready, wait this long for a subscriber on out"));
+  s.push_back(runtime::wait_for_subscribers_param());
   return s;
 }
 
@@ -32,8 +31,7 @@ void run(Node& node) {
   const auto gain = static_cast<float>(node.params().real("gain"));
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::SampleBlock>("out");
-  if (const double w = node.params().real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", node.params().str("out"), w);
+  node.wait_for_subscribers(out);
   node.ready();
   while (node.running()) {
     node.wait();

@@ -126,6 +126,10 @@ void Node::ready() {
   }
 }
 
+void Node::warn_no_subscriber(double waited_s) const {
+  log::warn("no subscriber on '{}' after {} s", params_.str("out"), waited_s);
+}
+
 bool Node::await(const std::function<bool()>& condition, double timeout_s) {
   const std::int64_t deadline = now_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
   while (running() && !condition()) {

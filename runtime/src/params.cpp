@@ -130,6 +130,11 @@ std::string value_problem(const ParamSpec& s, std::string_view v) {
   return {};
 }
 
+ParamSpec wait_for_subscribers_param() {
+  return ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
+                         "before reporting ready, wait this long for a subscriber on out");
+}
+
 std::vector<ParamSpec> port_params(std::string_view prefix, std::string_view default_topic,
                                    std::string_view description, std::string_view direction, std::string_view type) {
   const std::string p(prefix);

@@ -35,8 +35,7 @@ void run(Node& node) {
   features::FeaturePipeline(cfg, 10, 1000.0);  // refuse unknown sets or options before any data arrives
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::FeatureFrame>("out");
-  if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
+  node.wait_for_subscribers(out);
   node.ready();
 
   std::optional<features::FeaturePipeline> pipeline;

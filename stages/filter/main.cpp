@@ -33,8 +33,7 @@ std::vector<ParamSpec> specs() {
                                            "Butterworth design order (the band-pass has twice this order)"),
                         ParamSpec::real("notch_hz", 0, Range::at_least(0), "notch frequency (50 or 60 for mains); 0 = no notch"),
                         ParamSpec::real("notch_q", 30, Range::above(0), "quality factor of the notch"),
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
+                        runtime::wait_for_subscribers_param(),
                     });
   return s;
 }
@@ -56,8 +55,7 @@ void run(Node& node) {
   // rate they do not fit refuses that format's blocks, see BlockFilter).
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::SampleBlock>("out");
-  if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
+  node.wait_for_subscribers(out);
   node.ready();
 
   filter::BlockFilter bf([&p](double rate_hz) { return design(p, rate_hz); });

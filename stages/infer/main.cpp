@@ -56,8 +56,7 @@ void run(Node& node) {
   auto updates = node.subscriber<msg::ModelUpdate>("model");
   auto out = node.publisher<msg::Prediction>("out");
   infer::ModelWorker worker(current->n_inputs(), n_classes, file.meta.feature_set, version);
-  if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
+  node.wait_for_subscribers(out);
   node.ready();
 
   std::uint64_t bad_frames = 0, other_sets = 0, swaps = 0, bad_updates = 0, unfit_frames = 0;

@@ -49,8 +49,7 @@ void run(Node& node) {
 
   auto in = node.subscriber<msg::Prediction>("in");
   auto out = node.publisher<msg::LabelSpan>("out");
-  if (const double w = p.real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", p.str("out"), w);
+  node.wait_for_subscribers(out);
   if (method == "heuristic")
     log::info("stability heuristic: W {} windows, theta {}, L {}, look-back {}, per {}", cfg.window, cfg.threshold,
               cfg.max_unstable, cfg.look_back ? fmt::format("{}", cfg.look_back_segments) : std::string("off"), scope);

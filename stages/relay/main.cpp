@@ -19,16 +19,14 @@ std::vector<ParamSpec> specs() {
   auto s = port_params("in", "raw", "input topic of SampleBlocks", "in", "SampleBlock");
   auto out = port_params("out", "relayed", "output topic of SampleBlocks", "out", "SampleBlock");
   s.insert(s.end(), out.begin(), out.end());
-  s.push_back(ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                              "before reporting ready, wait this long for a subscriber on out"));
+  s.push_back(runtime::wait_for_subscribers_param());
   return s;
 }
 
 void run(Node& node) {
   auto in = node.subscriber<msg::SampleBlock>("in");
   auto out = node.publisher<msg::SampleBlock>("out");
-  if (const double w = node.params().real("wait_for_subscribers_s"); w > 0 && !node.await_subscribers(out, w))
-    log::warn("no subscriber on '{}' after {} s", node.params().str("out"), w);
+  node.wait_for_subscribers(out);
   node.ready();
   while (node.running()) {
     node.wait();

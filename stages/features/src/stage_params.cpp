@@ -29,8 +29,7 @@ std::vector<ParamSpec> stage_params() {
                         ParamSpec::integer("order", 4, Range::closed(1, filter::max_butterworth_order),
                                            "reference filter: Butterworth design order"),
                         {"plugins", "", "feature plug-in libraries to load, comma-separated paths"},
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
+                        runtime::wait_for_subscribers_param(),
                     });
   return s;
 }

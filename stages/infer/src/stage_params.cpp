@@ -21,8 +21,7 @@ std::vector<ParamSpec> stage_params() {
                         ParamSpec::real("reject_below", 0, Range{0, 1, false, true},
                                         "top probability below which the decision is 'none' (-1); 0 = off"),
                         ParamSpec::integer("vote", 1, Range::at_least(1), "majority vote over the last N decisions; 1 = off"),
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
+                        runtime::wait_for_subscribers_param(),
                     });
   return s;
 }

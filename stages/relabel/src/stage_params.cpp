@@ -29,8 +29,7 @@ std::vector<ParamSpec> stage_params() {
                                            {"recording", "one sequence per recording_id"}},
                                           "what one sequence of the heuristic is"),
                         {"dump", "", "at the end write <dump>/probs.npy, offsets.npy, online.npy (labels), windows.npy, versions.npy (model)"},
-                        ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                                        "before reporting ready, wait this long for a subscriber on out"),
+                        runtime::wait_for_subscribers_param(),
                     });
   return s;
 }

@@ -58,6 +58,12 @@ class Node {
   template <msg::Topic T> bool await_subscribers(const Publisher<T>& pub, double timeout_s) {
     return await([&] { return pub.has_subscribers(); }, timeout_s);
   }
+  /// For a stage with wait_for_subscribers_param(): waits that long for a subscriber on its
+  /// output `out` (not at all for 0) and warns if none came.
+  template <msg::Topic T> void wait_for_subscribers(const Publisher<T>& out) {
+    const double w = params_.real("wait_for_subscribers_s");
+    if (w > 0 && !await_subscribers(out, w)) warn_no_subscriber(w);
+  }
   bool running() const noexcept { return !stop_.load(std::memory_order_relaxed); }
   /// Ends the loop (end of stream, or a fatal input error); thread-safe.
   void stop() noexcept;
@@ -96,6 +102,7 @@ class Node {
   void publish_stats(std::uint32_t state);
   void end_marker_lost();
   bool await(const std::function<bool()>& condition, double timeout_s);
+  void warn_no_subscriber(double waited_s) const;
 
   Params params_;
   std::string name_;

@@ -78,6 +78,10 @@ std::vector<ParamSpec> port_params(std::string_view prefix, std::string_view def
                                    std::string_view description, std::string_view direction = "",
                                    std::string_view type = "");
 
+/// wait_for_subscribers_s (default 0): how long a stage with one output port "out" waits for a
+/// subscriber there before it reports ready; Node::wait_for_subscribers() reads it.
+ParamSpec wait_for_subscribers_param();
+
 class Params {
  public:
   /// Parses `key=value` words. Throws Error(Exit::usage) on a malformed word, an unknown key
