@@ -16,6 +16,11 @@ find_package(benchmark REQUIRED)
 add_executable(myoflow-bench-compute compute/compute_bench.cpp)
 target_link_libraries(myoflow-bench-compute PRIVATE myoflow::features myoflow::filter benchmark::benchmark)
 myoflow_warnings(myoflow-bench-compute)
+# The GEMM is internal to the model library (stages/model/src/gemm.hpp), so its bench sees that folder.
+add_executable(myoflow-bench-gemm compute/gemm_bench.cpp)
+target_include_directories(myoflow-bench-gemm PRIVATE ${PROJECT_SOURCE_DIR}/stages/model/src)
+target_link_libraries(myoflow-bench-gemm PRIVATE myoflow::model benchmark::benchmark)
+myoflow_warnings(myoflow-bench-gemm)
 
 add_executable(myoflow-bench-inference inference/inference_bench.cpp)
 target_link_libraries(myoflow-bench-inference PRIVATE myoflow::model myoflow::runtime)

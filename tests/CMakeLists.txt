@@ -108,6 +108,8 @@ if(TARGET myoflow-bench-compute)
   set_target_properties(myoflow_bench_tests PROPERTIES CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/isolate.sh)
   doctest_discover_tests(myoflow_bench_tests TEST_PREFIX "bench: "
     PROPERTIES TIMEOUT 300 ENVIRONMENT "MYOFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  add_test(NAME "bench: myoflow-bench-gemm times the networks' product at one and two threads"
+           COMMAND $<TARGET_FILE:myoflow-bench-gemm> --benchmark_min_time=0.001 --benchmark_filter=tsd)
 endif()
 
 # The graph fuzz target reads the stages' descriptions from tests/fuzz/stages/ (it cannot start the
