@@ -184,11 +184,16 @@ void StatusBoard::update(const msg::StageStats& s, const std::string& stats_topi
     const NodeStatus::Port* main = main_out != nullptr ? main_out : main_in;
     n.messages = main != nullptr ? main->messages : 0;
     Last& l = last_[i];
-    if (l.pid == static_cast<pid_t>(s.pid) && n.uptime_s > l.uptime_s)
-      n.rate_hz = static_cast<double>(n.messages - std::min(n.messages, l.messages)) / (n.uptime_s - l.uptime_s);
-    else
+    const double cpu_s = static_cast<double>(s.cpu_ns) / 1e9;
+    if (l.pid == static_cast<pid_t>(s.pid) && n.uptime_s > l.uptime_s) {
+      const double dt = n.uptime_s - l.uptime_s;
+      n.rate_hz = static_cast<double>(n.messages - std::min(n.messages, l.messages)) / dt;
+      n.cpu_share = std::max(0.0, cpu_s - static_cast<double>(l.cpu_ns) / 1e9) / dt;
+    } else {
       n.rate_hz = n.uptime_s > 0 ? static_cast<double>(n.messages) / n.uptime_s : 0;
-    l = {static_cast<pid_t>(s.pid), n.uptime_s, n.messages};
+      n.cpu_share = n.uptime_s > 0 ? cpu_s / n.uptime_s : 0;
+    }
+    l = {static_cast<pid_t>(s.pid), n.uptime_s, n.messages, s.cpu_ns};
     n.compute_count = s.compute_count;
     n.p50_ns = s.compute_p50_ns;
     n.p99_ns = s.compute_p99_ns;
@@ -199,24 +204,25 @@ void StatusBoard::update(const msg::StageStats& s, const std::string& stats_topi
 
 std::vector<std::string> StatusBoard::table() const {
   std::vector<std::string> out;
-  out.push_back(fmt::format("{:<14} {:<10} {:>7} {:>10} {:>7} {:>7} {:>9} {:>9} {:>8}", "node", "state", "pid", "rate/s",
-                            "drops", "gaps", "p50", "p99", "restarts"));
+  out.push_back(fmt::format("{:<14} {:<10} {:>7} {:>10} {:>7} {:>7} {:>9} {:>9} {:>6} {:>8}", "node", "state", "pid",
+                            "rate/s", "drops", "gaps", "p50", "p99", "cpu%", "restarts"));
   for (const auto& n : nodes_) {
     const std::string state = n.exit_code ? fmt::format("{} {}", n.state, *n.exit_code) : n.state;
-    out.push_back(fmt::format("{:<14} {:<10} {:>7} {:>10} {:>7} {:>7} {:>9} {:>9} {:>8}", n.id, state,
+    out.push_back(fmt::format("{:<14} {:<10} {:>7} {:>10} {:>7} {:>7} {:>9} {:>9} {:>6} {:>8}", n.id, state,
                               n.pid > 0 ? std::to_string(n.pid) : "-",
                               n.has_stats ? fmt::format("{:.1f}", n.rate_hz) : "-", n.dropped, n.gaps,
                               n.compute_count > 0 ? us(n.p50_ns) : "-", n.compute_count > 0 ? us(n.p99_ns) : "-",
-                              n.restarts));
+                              n.has_stats ? fmt::format("{:.1f}", 100 * n.cpu_share) : "-", n.restarts));
   }
   return out;
 }
 
 std::string StatusBoard::plain_line(const NodeStatus& n) {
-  return fmt::format("status {} state={}{} pid={} rate={}/s messages={} drops={} gaps={} p50={} p99={} restarts={}", n.id,
-                     n.state, n.exit_code ? fmt::format(" exit={}", *n.exit_code) : "", n.pid,
+  return fmt::format("status {} state={}{} pid={} rate={}/s messages={} drops={} gaps={} p50={} p99={} cpu={} restarts={}",
+                     n.id, n.state, n.exit_code ? fmt::format(" exit={}", *n.exit_code) : "", n.pid,
                      n.has_stats ? fmt::format("{:.1f}", n.rate_hz) : "-", n.messages, n.dropped, n.gaps,
-                     n.compute_count > 0 ? us(n.p50_ns) : "-", n.compute_count > 0 ? us(n.p99_ns) : "-", n.restarts);
+                     n.compute_count > 0 ? us(n.p50_ns) : "-", n.compute_count > 0 ? us(n.p99_ns) : "-",
+                     n.has_stats ? fmt::format("{:.1f}%", 100 * n.cpu_share) : "-", n.restarts);
 }
 
 std::string StatusBoard::json_line(const std::string& graph, const NodeStatus& n, double unix_time_s) {
@@ -231,12 +237,12 @@ std::string StatusBoard::json_line(const std::string& graph, const NodeStatus& n
   return fmt::format(
       "{{\"event\":\"status\",\"time\":{:.3f},\"graph\":{},\"node\":{},\"stage\":{},\"host\":{},\"state\":\"{}\",\"pid\":{},\"exit_code\":{},"
       "\"restarts\":{},\"stats\":{},\"uptime_s\":{:.3f},\"rate_hz\":{:.3f},\"messages\":{},\"dropped\":{},\"gaps\":{},"
-      "\"compute_count\":{},\"compute_p50_us\":{},\"compute_p99_us\":{},\"compute_max_us\":{},\"ports\":[{}]}}",
+      "\"compute_count\":{},\"compute_p50_us\":{},\"compute_p99_us\":{},\"compute_max_us\":{},\"cpu_share\":{:.4f},\"ports\":[{}]}}",
       unix_time_s, runtime::json_quote(graph), runtime::json_quote(n.id), runtime::json_quote(n.stage), runtime::json_quote(n.host), n.state, n.pid,
       n.exit_code ? std::to_string(*n.exit_code) : "null", n.restarts, n.has_stats, n.uptime_s, n.rate_hz, n.messages,
       n.dropped, n.gaps, n.compute_count, lat ? fmt::format("{:.3f}", static_cast<double>(n.p50_ns) / 1e3) : "null",
       lat ? fmt::format("{:.3f}", static_cast<double>(n.p99_ns) / 1e3) : "null",
-      lat ? fmt::format("{:.3f}", static_cast<double>(n.max_ns) / 1e3) : "null", ports);
+      lat ? fmt::format("{:.3f}", static_cast<double>(n.max_ns) / 1e3) : "null", n.cpu_share, ports);
 }
 
 // ---- StatusMonitor ------------------------------------------------------------------------------

@@ -144,6 +144,8 @@ void Node::end_marker_lost() {
              "own timeout");
 }
 
+std::int64_t Node::uptime_ns() const noexcept { return now_ns() - start_ns_; }
+
 void Node::stop() noexcept {
   stop_ = true;
   transport_.wake();
@@ -199,6 +201,7 @@ void Node::publish_stats(std::uint32_t state) {
   s->compute_p50_ns = compute_.quantile(0.5);
   s->compute_p99_ns = compute_.quantile(0.99);
   s->compute_max_ns = compute_.max();
+  s->cpu_ns = process_cpu_ns();
   compute_.reset();
   std::move(s).publish();
 }

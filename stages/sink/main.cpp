@@ -136,7 +136,8 @@ template <msg::Topic T> void run_typed(Node& node) {
       while (auto s = stats->take()) recorder->note(*s);
     }
     recorder->finish({node.stage_id(), node.name(), p.str("in"), in.counters().messages, in.counters().dropped,
-                      in.counters().seq.gaps(), in.counters().seq.out_of_order()});
+                      in.counters().seq.gaps(), in.counters().seq.out_of_order(), node.uptime_ns(),
+                      runtime::process_cpu_ns()});
   }
   if constexpr (std::is_same_v<T, msg::FeatureFrame> || std::is_same_v<T, msg::Prediction>)
     if (dump) dump->write();

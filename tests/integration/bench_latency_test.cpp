@@ -5,6 +5,7 @@
 // runtime's own trace arithmetic), and that every window reached the sink.
 
 #include <doctest/doctest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -68,7 +69,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
   const std::string printed = test::run_tool(
       dir, "bench", {"bench", "latency", graph, "infer.model_file=" + dir + "/lda.myom", "ingest.source=" + two_gestures,
                      "--rate", "5", "--stress", "--out", out, "--work-dir", dir + "/work"});
-  for (const char* f : {"results.csv", "results.md", "cdf.svg", "machine.txt", "runs.csv", "delay.csv",
+  for (const char* f : {"results.csv", "results.md", "cdf.svg", "machine.txt", "runs.csv", "cpu.csv", "delay.csv",
                         "normal/records.csv", "normal/stages.csv", "stress/records.csv", "stress/stages.csv"})
     CHECK_MESSAGE(std::filesystem::exists(out + "/" + f), f);
 
@@ -92,6 +93,16 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
     CHECK(r.at("sum_mismatches") == "0");
     CHECK(r.at("max_abs_residual_ns") == "0");
   }
+  // CPU per stage: each of the five processes, in each run, from its own last StageStats.
+  const auto cpu = test::read_csv_rows(out + "/cpu.csv");
+  CHECK(cpu.size() == 2 * 5);
+  for (const auto& c : cpu) {
+    CAPTURE(c.at("node"));
+    CHECK(std::stod(c.at("cpu_s")) > 0);
+    CHECK(std::stod(c.at("cpu_share")) > 0);
+    CHECK(std::stod(c.at("cpu_share")) <= static_cast<double>(sysconf(_SC_NPROCESSORS_ONLN)));  // not above the machine
+    CHECK(std::stod(c.at("uptime_s")) > 0);
+  }
   // A line per series per run: 4 compute, 4 hops, end to end.
   const auto results = test::read_csv_rows(out + "/results.csv");
   CHECK(results.size() == 2 * 9);
@@ -104,6 +115,7 @@ TEST_CASE("bench latency runs the classify graph normal and under stress, and ev
   const std::string md = read_file(out + "/results.md");
   CHECK(md.find("| hop | infer -> sink |") != std::string::npos);
   CHECK(md.find("Percentiles do not add up") != std::string::npos);
+  CHECK(md.find("## CPU per stage") != std::string::npos);
   CHECK(md.find("| features | half window | 75.00 |") != std::string::npos);
   CHECK(md.find("myoflow adapt --method scadann") != std::string::npos);
   CHECK(printed.find("Algorithmic delay") != std::string::npos);

@@ -224,18 +224,19 @@ struct StageRow {
   std::string node, topic, direction;
   bool final = false;
   std::uint64_t messages = 0, dropped = 0, gaps = 0, out_of_order = 0;
+  std::int64_t uptime_ns = 0, cpu_ns = 0;
 };
 
 std::vector<StageRow> read_stages_csv(const std::string& path) {
   if (!std::filesystem::exists(path)) throw Error(Exit::data, "cannot read {}: did the sink run with records=?", path);
   const runtime::CsvTable t = runtime::read_csv(path);
-  if (t.columns.size() != 10) throw Error(Exit::data, "{}: {} columns where the sink writes 10", path, t.columns.size());
+  if (t.columns.size() != 12) throw Error(Exit::data, "{}: {} columns where the sink writes 12", path, t.columns.size());
   std::vector<StageRow> rows;
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     const auto& f = t.rows[r];
     try {
       rows.push_back({static_cast<std::uint32_t>(std::stoul(f[0])), f[1], f[3], f[4], f[2] == "1", std::stoull(f[6]),
-                      std::stoull(f[7]), std::stoull(f[8]), std::stoull(f[9])});
+                      std::stoull(f[7]), std::stoull(f[8]), std::stoull(f[9]), std::stoll(f[10]), std::stoll(f[11])});
     } catch (const std::exception&) {
       throw Error(Exit::data, "{}:{}: a count is not a number", path, t.lines[r]);
     }
@@ -306,6 +307,32 @@ void summarise(Run& r, const std::string& sink_id, const std::string& sink_topic
     r.dropped_in_graph += s.dropped;
     if (s.node != sink_id) r.gaps_in_graph += s.gaps;
   }
+}
+
+// One node's CPU over a run: its process's CPU time (all threads) over its lifetime, from its
+// last StageStats; per message, over the messages on its first output (its input for the sink).
+struct CpuRow {
+  std::string node;
+  double uptime_s = 0, cpu_s = 0;
+  std::uint64_t messages = 0;
+  double share() const noexcept { return uptime_s > 0 ? cpu_s / uptime_s : 0; }
+  double us_per_message() const noexcept { return messages > 0 ? cpu_s * 1e6 / static_cast<double>(messages) : 0; }
+};
+
+std::vector<CpuRow> cpu_rows(const Run& r) {
+  std::vector<CpuRow> rows;
+  std::map<std::uint32_t, std::size_t> at;
+  for (const auto& s : r.stages) {
+    auto [it, fresh] = at.try_emplace(s.stage_id, rows.size());
+    if (fresh) rows.push_back({s.node, static_cast<double>(s.uptime_ns) / 1e9, static_cast<double>(s.cpu_ns) / 1e9, 0});
+    CpuRow& c = rows[it->second];
+    if (s.direction == "out" && c.messages == 0) c.messages = s.messages;
+  }
+  for (auto& c : rows)
+    if (c.messages == 0)
+      for (const auto& s : r.stages)
+        if (s.node == c.node && s.direction == "in") c.messages = std::max(c.messages, s.messages);
+  return rows;
 }
 
 std::string svg_of(const std::string& title, const std::vector<const Run*>& runs) {
@@ -467,6 +494,13 @@ int run_bench_latency(const BenchLatencyOptions& o) {
   }
   std::ofstream(out + "/runs.csv") << runs_csv;
 
+  std::string cpu_csv = "run,node,uptime_s,cpu_s,cpu_share,messages,cpu_us_per_message\n";
+  for (const auto& r : runs)
+    for (const auto& c : cpu_rows(r))
+      cpu_csv += fmt::format("{},{},{:.3f},{:.4f},{:.5f},{},{:.2f}\n", r.name, c.node, c.uptime_s, c.cpu_s, c.share(),
+                             c.messages, c.us_per_message());
+  std::ofstream(out + "/cpu.csv") << cpu_csv;
+
   std::string delay_csv = "node,what,ms,on_path,detail\n";
   for (const auto& d : delays)
     delay_csv += fmt::format("{},{},{:.4f},{},\"{}\"\n", d.node, d.what, d.ms, d.on_path ? 1 : 0, d.detail);
@@ -536,7 +570,22 @@ int run_bench_latency(const BenchLatencyOptions& o) {
     if (r.latency.incomplete + r.latency.other_path > 0)
       md += fmt::format(" {}: {} messages with an unstamped trace entry and {} through another path were left out.",
                         r.name, r.latency.incomplete, r.latency.other_path);
-  md += "\n\n## Algorithmic delay (not in the figures above)\n\n";
+  md += "\n\n## CPU per stage\n\n";
+  md += "Each stage process's CPU time (user + system, all its threads: the transport's included) over its lifetime, "
+        "from its last StageStats (`<run>/stages.csv`); 100 % is one core. The lifetime includes start-up and the wait "
+        "for subscribers. Per message: CPU time over the messages on its first output (the sink: its input). RouDi "
+        "and the launcher are not stages and are not counted.\n\n| run | node | lifetime s | CPU s | CPU share | "
+        "messages | CPU µs per message |\n|---|---|---:|---:|---:|---:|---:|\n";
+  for (const auto& r : runs) {
+    double total = 0;
+    for (const auto& c : cpu_rows(r)) {
+      total += c.share();
+      md += fmt::format("| {} | {} | {:.1f} | {:.2f} | {:.1f} % | {} | {:.1f} |\n", r.name, c.node, c.uptime_s, c.cpu_s,
+                        100 * c.share(), c.messages, c.us_per_message());
+    }
+    md += fmt::format("| {} | **all stages** | | | **{:.1f} %** | | |\n", r.name, 100 * total);
+  }
+  md += "\n## Algorithmic delay (not in the figures above)\n\n";
   md += "What the graph's parameters delay a decision by, whatever the machine, in ms of signal (at pace xN it passes N "
         "times faster on the wall clock):\n\n| node | what | ms | how |\n|---|---|---:|---|\n";
   for (const auto& d : delays)
@@ -547,7 +596,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
     md += "\n## Under load\n\nThe `stress` columns above are the same graph and recording, run again while " +
           runs.back().stress_note + ". Ratios are stress / normal.\n";
   }
-  md += "\nFiles: results.csv (every series), runs.csv, delay.csv, cdf.svg, machine.txt; <run>/records.csv and "
+  md += "\nFiles: results.csv (every series), runs.csv, cpu.csv, delay.csv, cdf.svg, machine.txt; <run>/records.csv and "
         "<run>/stages.csv are what the sink recorded.\n";
   std::ofstream(out + "/results.md") << md;
   fmt::print("{}\nresults: {}\n", md, out);

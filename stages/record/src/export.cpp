@@ -90,7 +90,8 @@ template <> void fields(Row& r, const msg::StageStats& m) {
                                {"compute_count", static_cast<std::int64_t>(m.compute_count)},
                                {"compute_p50_ns", m.compute_p50_ns},
                                {"compute_p99_ns", m.compute_p99_ns},
-                               {"compute_max_ns", m.compute_max_ns}});
+                               {"compute_max_ns", m.compute_max_ns},
+                               {"cpu_ns", m.cpu_ns}});
 }
 template <class T> void fields(Row&, const T&) {}  // the benchmark payloads: their headers only
 

@@ -62,18 +62,21 @@ void TraceRecorder::finish(const Own& own) {
     if (std::fclose(file_) != 0) ++write_errors_;
     file_ = nullptr;
   }
-  std::string out = "stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order\n";
+  std::string out =
+      "stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order,uptime_ns,cpu_ns\n";
   for (const auto& s : stats_) {
     if (s.stage_id == own.stage_id) continue;  // our own input is written below, up to date
     for (std::uint32_t i = 0; i < std::min(s.n_ports, std::uint32_t{myoflow_msg_MAX_STAT_PORTS}); ++i) {
       const auto& p = s.ports[i];
-      out += fmt::format("{},{},{},{},{},{},{},{},{},0\n", s.stage_id, text_of(s.node), s.state == state_stopped ? 1 : 0,
-                         text_of(p.topic), (p.flags & myoflow_msg_PORT_INPUT) != 0 ? "in" : "out",
-                         (p.flags & myoflow_msg_PORT_SHARED_MEMORY) != 0 ? 1 : 0, p.messages, p.dropped, p.gaps);
+      out += fmt::format("{},{},{},{},{},{},{},{},{},0,{},{}\n", s.stage_id, text_of(s.node),
+                         s.state == state_stopped ? 1 : 0, text_of(p.topic),
+                         (p.flags & myoflow_msg_PORT_INPUT) != 0 ? "in" : "out",
+                         (p.flags & myoflow_msg_PORT_SHARED_MEMORY) != 0 ? 1 : 0, p.messages, p.dropped, p.gaps,
+                         s.uptime_ns, s.cpu_ns);
     }
   }
-  out += fmt::format("{},{},1,{},in,1,{},{},{},{}\n", own.stage_id, own.node, own.topic, own.messages, own.dropped,
-                     own.gaps, own.out_of_order);
+  out += fmt::format("{},{},1,{},in,1,{},{},{},{},{},{}\n", own.stage_id, own.node, own.topic, own.messages,
+                     own.dropped, own.gaps, own.out_of_order, own.uptime_ns, own.cpu_ns);
   const std::string path = folder_ + "/stages.csv";
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr || std::fputs(out.c_str(), f) < 0 || std::fclose(f) != 0)

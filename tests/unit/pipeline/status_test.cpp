@@ -9,7 +9,8 @@ using namespace myoflow::pipeline;
 
 namespace {
 
-msg::StageStats stats(const char* node, std::uint32_t pid, double uptime_s, std::uint64_t out_messages) {
+msg::StageStats stats(const char* node, std::uint32_t pid, double uptime_s, std::uint64_t out_messages,
+                      double cpu_s = 0) {
   msg::StageStats s;
   std::memset(&s, 0, sizeof s);
   std::strncpy(s.node, node, sizeof s.node - 1);
@@ -34,6 +35,7 @@ msg::StageStats stats(const char* node, std::uint32_t pid, double uptime_s, std:
   s.compute_p50_ns = 4'500;
   s.compute_p99_ns = 120'000;
   s.compute_max_ns = 300'000;
+  s.cpu_ns = static_cast<std::int64_t>(cpu_s * 1e9);
   return s;
 }
 
@@ -55,12 +57,14 @@ TEST_CASE("the live view counts rate, drops, gaps and latency from StageStats, p
   NodeStatus* f = board.find("filter");
   REQUIRE(f != nullptr);
   f->pid = 42;
-  board.update(stats("filter", 42, 1.0, 100));
+  board.update(stats("filter", 42, 1.0, 100, 0.5));
+  CHECK(f->cpu_share == doctest::Approx(0.5));  // since start: no earlier sample
   CHECK(f->has_stats);
   CHECK(f->state == "running");
   CHECK(f->rate_hz == doctest::Approx(100.0));
-  board.update(stats("filter", 42, 3.0, 500));
+  board.update(stats("filter", 42, 3.0, 500, 0.55));
   CHECK(f->rate_hz == doctest::Approx(200.0));  // over the last interval, not since start
+  CHECK(f->cpu_share == doctest::Approx(0.025));  // 50 ms of CPU over 2 s
   CHECK(f->messages == 500);                    // the output port
   CHECK(f->dropped == 3);                       // both data ports, not the stats input
   CHECK(f->gaps == 3);                          // inputs only, not the stats input
@@ -77,10 +81,12 @@ TEST_CASE("the live view counts rate, drops, gaps and latency from StageStats, p
   CHECK(table[1].find("200.0") != std::string::npos);
   CHECK(table[1].find("4.5us") != std::string::npos);
   CHECK(table[1].find("120us") != std::string::npos);
+  CHECK(table[0].find("cpu%") != std::string::npos);
+  CHECK(table[1].find(" 2.5 ") != std::string::npos);
   CHECK(table[2].find("waiting") != std::string::npos);
 
   CHECK(StatusBoard::plain_line(*f) ==
-        "status filter state=running pid=42 rate=200.0/s messages=500 drops=3 gaps=3 p50=4.5us p99=120us restarts=0");
+        "status filter state=running pid=42 rate=200.0/s messages=500 drops=3 gaps=3 p50=4.5us p99=120us cpu=2.5% restarts=0");
   f->restarts = 1;
   f->exit_code = 65;
   f->state = "failed";
@@ -91,7 +97,7 @@ TEST_CASE("the live view counts rate, drops, gaps and latency from StageStats, p
   CHECK(j.back() == '}');
   for (const char* part : {"\"event\":\"status\"", "\"time\":12.500", "\"graph\":\"t\\\"q\"", "\"node\":\"filter\"",
                            "\"state\":\"failed\"", "\"exit_code\":65", "\"restarts\":1", "\"rate_hz\":200.000",
-                           "\"dropped\":3", "\"gaps\":3", "\"compute_p50_us\":4.500", "\"compute_p99_us\":120.000",
+                           "\"dropped\":3", "\"gaps\":3", "\"compute_p50_us\":4.500", "\"compute_p99_us\":120.000", "\"cpu_share\":0.0250",
                            "{\"topic\":\"filtered\",\"direction\":\"out\",\"messages\":500,\"dropped\":2,\"gaps\":0,"
                            "\"shared_memory\":true,\"loaned\":true}"})
     CHECK_MESSAGE(j.find(part) != std::string::npos, part);

@@ -105,13 +105,15 @@ TEST_CASE("the recorder writes records.csv and stages.csv that read back") {
     s.ports[0].flags = myoflow_msg_PORT_INPUT | myoflow_msg_PORT_SHARED_MEMORY;
     s.ports[0].messages = 99;
     s.ports[0].gaps = 1;
+    s.uptime_ns = 2'000'000'000;
+    s.cpu_ns = 30'000'000;
     rec.note(s);
     CHECK_FALSE(rec.all_stopped(3));
     s.state = 3;
     s.ports[0].messages = 100;
     rec.note(s);
     CHECK(rec.all_stopped(3));
-    rec.finish({3, "sink", "features", 50, 0, 0, 0});
+    rec.finish({3, "sink", "features", 50, 0, 0, 0, 4'000'000'000, 5'000'000});
     CHECK(rec.records() == 50);
   }
   const auto records = sink::read_records_csv((dir / "records.csv").string());
@@ -123,9 +125,9 @@ TEST_CASE("the recorder writes records.csv and stages.csv that read back") {
   std::getline(in, header);
   std::getline(in, filter_line);
   std::getline(in, sink_line);
-  CHECK(header == "stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order");
-  CHECK(filter_line == "4,filter,1,raw,in,1,100,0,1,0");
-  CHECK(sink_line == "3,sink,1,features,in,1,50,0,0,0");
+  CHECK(header == "stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order,uptime_ns,cpu_ns");
+  CHECK(filter_line == "4,filter,1,raw,in,1,100,0,1,0,2000000000,30000000");
+  CHECK(sink_line == "3,sink,1,features,in,1,50,0,0,0,4000000000,5000000");
   std::filesystem::remove_all(dir);
 }
 

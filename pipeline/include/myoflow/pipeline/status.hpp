@@ -1,6 +1,6 @@
 #pragma once
 // The live view of `myoflow launch`: one line per node with its state, rate, drops and gaps,
-// compute latency p50/p99 and restarts, built from the StageStats every node publishes once a
+// compute latency p50/p99, CPU share and restarts, built from the StageStats every node publishes once a
 // second (topic `stats`) and from what the launcher knows (started, ready, restarts, exit code).
 //
 //   terminal:   a table redrawn in place every second (stdout is a tty)
@@ -44,6 +44,7 @@ struct NodeStatus {
   std::uint64_t gaps = 0;       // over its inputs
   std::int64_t p50_ns = 0, p99_ns = 0, max_ns = 0;  // compute time over the last interval
   std::uint64_t compute_count = 0;
+  double cpu_share = 0;  // CPU time over wall time in the last interval (1 = one core), all its threads
   struct Port {
     std::string topic;
     bool input = false, shared_memory = false, loaned = false;
@@ -75,6 +76,7 @@ class StatusBoard {
     pid_t pid = -1;
     double uptime_s = 0;
     std::uint64_t messages = 0;
+    std::int64_t cpu_ns = 0;
   };
   std::vector<Last> last_;
 };

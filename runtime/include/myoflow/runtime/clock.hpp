@@ -14,6 +14,13 @@ inline std::int64_t now_ns() noexcept {
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
+/// CPU time (user + system, every thread) this process has used so far; 0 if the clock fails.
+inline std::int64_t process_cpu_ns() noexcept {
+  timespec ts{};
+  if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return 0;
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
 /// Sleeps until an absolute CLOCK_MONOTONIC time; returns early only on a signal.
 inline void sleep_until_ns(std::int64_t t_ns) noexcept {
   timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};

@@ -64,6 +64,8 @@ class Node {
     const double w = params_.real("wait_for_subscribers_s");
     if (w > 0 && !await_subscribers(out, w)) warn_no_subscriber(w);
   }
+  /// Nanoseconds since this node was constructed (StageStats.uptime_ns).
+  std::int64_t uptime_ns() const noexcept;
   bool running() const noexcept { return !stop_.load(std::memory_order_relaxed); }
   /// Ends the loop (end of stream, or a fatal input error); thread-safe.
   void stop() noexcept;

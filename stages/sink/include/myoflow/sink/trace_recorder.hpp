@@ -3,10 +3,12 @@
 //   <folder>/records.csv  every message's trace, as it arrives (trace_records.hpp)
 //   <folder>/stages.csv   at the end, each stage's counters from its latest StageStats, one line
 //                         per port, plus the sink's own input:
-//     stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order
+//     stage_id,node,final,topic,direction,shared_memory,messages,dropped,gaps,out_of_order,uptime_ns,cpu_ns
 //     final: 1 if that stage's last StageStats said "stopped" (its counts are its totals),
 //            0 if the stage was still running when the sink ended (counts up to a second old).
 //     out_of_order is known for the sink's own input only (0 elsewhere).
+//     uptime_ns, cpu_ns: the stage process's age and CPU time (all threads) at that StageStats,
+//            the same on each of its ports' lines; cpu_ns / uptime_ns is its CPU share.
 //
 // Memory is fixed after construction: record() writes through a 1 MiB stdio buffer and neither
 // allocates nor throws; a failed write is counted (write_errors()) and reported by finish().
@@ -40,6 +42,7 @@ class TraceRecorder {
     std::uint32_t stage_id = 0;
     std::string node, topic;
     std::uint64_t messages = 0, dropped = 0, gaps = 0, out_of_order = 0;
+    std::int64_t uptime_ns = 0, cpu_ns = 0;
   };
   /// Closes records.csv and writes stages.csv. Throws Error(unavailable) if a write failed.
   void finish(const Own& own);
