@@ -28,7 +28,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)  # GLOBAL: the integration tests are its clients
 
-add_library(myoflow_pipeline src/graph.cpp src/check.cpp src/preflight.cpp src/status.cpp src/launcher.cpp
+add_library(myoflow_pipeline src/graph.cpp src/check.cpp src/preflight.cpp src/status.cpp src/launcher.cpp src/cpu_latency_hold.cpp
                              src/web_monitor.cpp src/attach.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
 add_library(myoflow::pipeline ALIAS myoflow_pipeline)
 target_include_directories(myoflow_pipeline PRIVATE src)

@@ -17,6 +17,7 @@ add_library(myoflow_runtime
   src/process.cpp
   src/roudi.cpp
   src/roudi_config.cpp
+  src/scheduling.cpp
   src/seq_tracker.cpp
   src/csv.cpp
   src/text.cpp

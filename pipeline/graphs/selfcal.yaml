@@ -14,7 +14,9 @@
 # path never waits for adapt (a stalled or killed adapt would hold a blocking publisher): adapt
 # trains on its own thread and keeps up, so nothing is dropped; a loss would be counted as a gap.
 # adapt is respawned if it dies (it resumes from its store) and is not required: the live path
-# goes on without it.
+# goes on without it. The live stages run SCHED_FIFO (sched.policy: fifo, falling back to normal
+# scheduling where that is not allowed), so neither adapt's training (SCHED_IDLE) nor anything
+# else on the machine delays a window or starves a stage's keep-alive to RouDi.
 # adapt.policy=every:<s> adapts the calibration model on the session so far every <s> seconds of
 # its data, after a first response at 5 s (adapt.first_response_s); end: once at the end of the stream.
 graph: selfcal
@@ -23,7 +25,7 @@ settings:
 nodes:
   - id: sink
     stage: sink
-    params: { in: predictions, type: Prediction, in.depth: 256 }
+    params: { sched.policy: fifo, in: predictions, type: Prediction, in.depth: 256 }
   - id: adapt
     stage: adapt
     params: { features: features, predictions: predictions, labels: labels, model: model,
@@ -34,20 +36,20 @@ nodes:
     required: false
   - id: relabel
     stage: relabel
-    params: { in: predictions, out: labels, in.depth: 256,
+    params: { sched.policy: fifo, in: predictions, out: labels, in.depth: 256,
               method: heuristic, look_back: true, threshold: 0.65, wait_for_subscribers_s: 10 }
   - id: infer
     stage: infer
-    params: { in: features, out: predictions, model: model, model_file: models/selfcal-start.myom,
+    params: { sched.policy: fifo, in: features, out: predictions, model: model, model_file: models/selfcal-start.myom,
               in.depth: 256, wait_for_subscribers_s: 10 }
   - id: features
     stage: features
-    params: { in: filtered, out: features, sets: tsd, in.depth: 64, in.overflow: block,
+    params: { sched.policy: fifo, in: filtered, out: features, sets: tsd, in.depth: 64, in.overflow: block,
               wait_for_subscribers_s: 10 }
   - id: filter
     stage: filter
-    params: { in: raw, out: filtered, in.depth: 64, in.overflow: block, out.depth: 64, out.overflow: block,
+    params: { sched.policy: fifo, in: raw, out: filtered, in.depth: 64, in.overflow: block, out.depth: 64, out.overflow: block,
               wait_for_subscribers_s: 10 }
   - id: ingest
     stage: ingest
-    params: { source: "bundled:?split=test", out: raw, out.depth: 64, out.overflow: block, pace: x10 }
+    params: { sched.policy: fifo, source: "bundled:?split=test", out: raw, out.depth: 64, out.overflow: block, pace: x10 }

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <set>
+#include <tuple>
 
 #include "myoflow/runtime/error.hpp"
 
@@ -60,7 +61,21 @@ Graph load_graph(const std::string& path) {
   g.name = root["graph"] ? scalar(path, root["graph"], "graph") : path;
   if (const auto s = root["settings"]) {
     if (!s.IsMap()) fail(place_of(path, s), "settings must be a mapping");
-    only_keys(path, s, {"roudi", "dds_domain", "hosts", "log_dir", "data_dir", "shm_group"}, "settings");
+    only_keys(path, s,
+              {"roudi", "dds_domain", "hosts", "log_dir", "data_dir", "shm_group", "roudi_priority", "cpu_dma_latency_us"},
+              "settings");
+    for (const auto& [key, lo, hi, to] : {std::tuple{"roudi_priority", 0, 99, &g.roudi_priority},
+                                          std::tuple{"cpu_dma_latency_us", -1, 1'000'000, &g.cpu_dma_latency_us}}) {
+      const auto v = s[key];
+      if (!v) continue;
+      int x = lo - 1;
+      try {
+        x = v.as<int>();
+      } catch (const YAML::Exception&) {
+      }
+      if (x < lo || x > hi) fail(place_of(path, v), fmt::format("settings.{} must be a number {}..{}", key, lo, hi));
+      *to = x;
+    }
     if (s["shm_group"]) {
       g.shm_group = scalar(path, s["shm_group"], "settings.shm_group");
       if (g.shm_group.empty() || g.shm_group.find_first_of(" \t\"'") != std::string::npos)
@@ -171,9 +186,17 @@ void apply_overrides(Graph& g, const std::vector<std::string>& overrides) {
         if (ec != std::errc{} || end != value.data() + value.size() || d > 230)
           throw Error(Exit::usage, "override '{}': settings.dds_domain is a number 0..230", o);
         g.dds_domain = d;
+      } else if (key == "roudi_priority" || key == "cpu_dma_latency_us") {
+        const bool prio = key == "roudi_priority";
+        int x = 0;
+        const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), x);
+        if (ec != std::errc{} || end != value.data() + value.size() || x < (prio ? 0 : -1) || x > (prio ? 99 : 1'000'000))
+          throw Error(Exit::usage, "override '{}': settings.{} is a number {}", o, key, prio ? "0..99" : "-1..1000000");
+        (prio ? g.roudi_priority : g.cpu_dma_latency_us) = x;
       } else {
         throw Error(Exit::usage,
-                    "override '{}': settings.{} cannot be set from the command line (roudi, dds_domain, log_dir, data_dir can)",
+                    "override '{}': settings.{} cannot be set from the command line (roudi, dds_domain, log_dir, "
+                    "data_dir, roudi_priority, cpu_dma_latency_us can)",
                     o, key);
       }
       continue;

@@ -28,7 +28,9 @@
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "myoflow/runtime/scheduling.hpp"
 #include "myoflow/runtime/text.hpp"
+#include "cpu_latency_hold.hpp"
 
 namespace myoflow::pipeline {
 namespace {
@@ -202,6 +204,23 @@ void report(const PreflightResult& p, bool quiet) {
   for (const auto& e : p.errors) log::error("preflight: {}", e);
 }
 
+// RouDi declares a client dead that misses its keep-alives, and every client waits on RouDi to
+// connect: under a CPU hog it must not be the process that waits. Its threads run by the time it
+// is ready, so each is placed (SCHED_FIFO at settings.roudi_priority, else nice -10, else as is).
+runtime::Roudi start_roudi(const std::vector<runtime::Mempool>& pools, const std::string& log_dir, const Graph& g) {
+  runtime::Roudi roudi = runtime::Roudi::start(pools, log_dir, 10, g.shm_group);
+  if (g.roudi_priority > 0) {
+    runtime::Scheduling s;
+    s.policy = runtime::Scheduling::Policy::fifo;
+    s.priority = g.roudi_priority;
+    s.nice = -10;
+    const auto r = runtime::apply_scheduling(roudi.pid(), s);
+    if (!r.warning.empty()) log::warn("RouDi (settings.roudi_priority={}): {}", g.roudi_priority, r.warning);
+    if (!r.applied.empty()) log::debug("RouDi runs at {}", r.applied);
+  }
+  return roudi;
+}
+
 }  // namespace
 
 std::string choose_host(const Graph& g, const std::string& wanted) {
@@ -266,8 +285,16 @@ int launch(const Graph& given, const LaunchOptions& o) {
     if (pre.external_max_chunk && std::getenv("MYOFLOW_IOX_MAX_CHUNK_BYTES") == nullptr)
       setenv("MYOFLOW_IOX_MAX_CHUNK_BYTES", std::to_string(*pre.external_max_chunk).c_str(), 1);
   } else {
-    roudi = runtime::Roudi::start(pre.pools, log_dir, 10, g.shm_group);
+    roudi = start_roudi(pre.pools, log_dir, g);
     log::info("started RouDi (log {})", roudi.log_path());
+  }
+  std::optional<CpuLatencyHold> cpu_latency;
+  if (g.cpu_dma_latency_us >= 0) {
+    cpu_latency.emplace(g.cpu_dma_latency_us);
+    if (cpu_latency->held())
+      log::info("holding /dev/cpu_dma_latency at {} µs while the graph runs", g.cpu_dma_latency_us);
+    else
+      log::warn("{}", cpu_latency->warning());
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -364,7 +391,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     monitor.stop();
     if (const auto removed = remove_stale_iceoryx_files(); !removed.empty())
       log::warn("removed {} iceoryx socket/lock file(s) the stopped nodes left in /tmp", removed.size());
-    roudi = runtime::Roudi::start(pre.pools, log_dir, 10, g.shm_group);
+    roudi = start_roudi(pre.pools, log_dir, g);
     roudi_pid = roudi.pid();
     log::info("started a new RouDi (pid {}, log {})", roudi_pid, roudi.log_path());
     start_monitor();

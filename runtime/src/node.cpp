@@ -10,6 +10,7 @@
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
+#include "myoflow/runtime/scheduling.hpp"
 #include "myoflow/runtime/trace.hpp"
 
 namespace myoflow::runtime {
@@ -32,11 +33,18 @@ template <std::size_t N> void copy_name(char (&dst)[N], std::string_view src) {
   dst[n] = '\0';
 }
 
-// Logging is configured here, first, so that connecting already logs under the node's name.
-Transport::Options transport_options(const Params& p, const std::string& name) {
+// Logging is configured first, so that placing and connecting already log under the node's name.
+// Then the scheduling, before the transport starts its threads, so that they inherit it.
+SchedulingResult place(const Params& p, const std::string& name) {
   log::set_source(name);
   log::set_level(log::parse_level(p.str("log")));
   log::set_format(log::parse_format(p.str("log_format")));
+  SchedulingResult r = apply_scheduling(0, scheduling_from(p));
+  if (!r.warning.empty()) log::warn("scheduling: {}", r.warning);
+  return r;
+}
+
+Transport::Options transport_options(const Params& p, const std::string& name) {
   Transport::Options o;
   o.runtime_name = fmt::format("myoflow_{}_{}", name, getpid());  // unique even across respawns
   o.iox = p.flag("iox");
@@ -47,6 +55,8 @@ Transport::Options transport_options(const Params& p, const std::string& name) {
 
 std::vector<ParamSpec> all_specs(std::string_view stage, const std::vector<ParamSpec>& stage_specs) {
   auto specs = node_params(stage);
+  const auto sched = scheduling_params();
+  specs.insert(specs.end(), sched.begin(), sched.end());
   specs.insert(specs.end(), stage_specs.begin(), stage_specs.end());
   return specs;
 }
@@ -80,6 +90,7 @@ Node::Node(std::string_view stage, const std::vector<ParamSpec>& stage_specs, co
       name_(params_.str("name")),
       stage_id_(static_cast<std::uint16_t>(params_.integer("stage_id"))),  // its spec holds it to 1..65535
       mask_(),
+      placed_(place(params_, name_)),
       transport_(transport_options(params_, name_)) {
   signal_thread_ = std::thread([this] {
     const sigset_t s = stop_signals();
@@ -116,7 +127,8 @@ Node::~Node() {
 
 void Node::ready() {
   if (stats_on_) publish_stats(1);  // announce the node (name, stage id) at once, not a second later
-  log::info("ready: {} port(s), iceoryx {}", transport_.ports().size(), transport_.has_iox() ? "on" : "off");
+  log::info("ready: {} port(s), iceoryx {}{}", transport_.ports().size(), transport_.has_iox() ? "on" : "off",
+            placed_.applied.empty() ? "" : ", " + placed_.applied);
   if (const char* fd_text = std::getenv("MYOFLOW_READY_FD")) {
     const int fd = std::atoi(fd_text);
     if (fd > 2) {

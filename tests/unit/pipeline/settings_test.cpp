@@ -66,8 +66,8 @@ TEST_CASE("a malformed setting is refused while loading, with its place") {
   CHECK_THROWS_WITH_AS(load_graph(dir + "/domain.yaml"), doctest::Contains("domain.yaml:3:15: settings.dds_domain must be a number 0..230"),
                        Error);
   CHECK_THROWS_WITH_AS(load_graph(dir + "/key.yaml"),
-                       doctest::Contains("key.yaml:3:3: unknown key 'logdir' in settings; known keys: data_dir, dds_domain, "
-                                         "hosts, log_dir, roudi"),
+                       doctest::Contains("key.yaml:3:3: unknown key 'logdir' in settings; known keys: cpu_dma_latency_us, "
+                                         "data_dir, dds_domain, hosts, log_dir, roudi, roudi_priority, shm_group"),
                        Error);
 }
 
@@ -156,6 +156,27 @@ TEST_CASE("shm_group names the group RouDi runs under, and a name with a space i
     CHECK(std::string(e.what()).find(bad + ":3:") != std::string::npos);
     CHECK(std::string(e.what()).find("shm_group is a group name") != std::string::npos);
   }
+}
+
+TEST_CASE("roudi_priority and cpu_dma_latency_us are read, overridden, and refused out of range at their place") {
+  const Graph plain = load_graph(own + "settings.yaml");
+  CHECK(plain.roudi_priority == 20);       // RouDi before normal processes unless the graph says otherwise
+  CHECK(plain.cpu_dma_latency_us == -1);   // idle states untouched unless asked
+  const std::string path = (std::filesystem::temp_directory_path() / "myoflow-sched-settings.yaml").string();
+  std::ofstream(path) << "graph: s\nsettings:\n  roudi_priority: 0\n  cpu_dma_latency_us: 0\nnodes:\n  - id: sink\n"
+                         "    stage: sink\n";
+  Graph g = load_graph(path);
+  CHECK(g.roudi_priority == 0);
+  CHECK(g.cpu_dma_latency_us == 0);
+  apply_overrides(g, {"settings.roudi_priority=30", "settings.cpu_dma_latency_us=-1"});
+  CHECK(g.roudi_priority == 30);
+  CHECK(g.cpu_dma_latency_us == -1);
+  CHECK_THROWS_WITH_AS(apply_overrides(g, {"settings.roudi_priority=100"}), doctest::Contains("0..99"), Error);
+  CHECK_THROWS_WITH_AS(apply_overrides(g, {"settings.cpu_dma_latency_us=soon"}), doctest::Contains("-1..1000000"),
+                       Error);
+  std::ofstream(path) << "graph: s\nsettings:\n  roudi_priority: high\nnodes:\n  - id: sink\n    stage: sink\n";
+  CHECK_THROWS_WITH_AS(load_graph(path), doctest::Contains((path + ":3:").c_str()), Error);
+  std::filesystem::remove(path);
 }
 
 }  // TEST_SUITE

@@ -58,6 +58,8 @@ struct Graph {
   std::string roudi = "auto";  // auto: start one unless running; external: must be running
   std::uint32_t dds_domain = 0;
   std::string shm_group;  // settings.shm_group: the group RouDi runs under and that alone may use it; "" = none
+  int roudi_priority = 20;      // settings.roudi_priority: SCHED_FIFO priority of a RouDi we start; 0 = as started
+  int cpu_dma_latency_us = -1;  // settings.cpu_dma_latency_us: held on /dev/cpu_dma_latency while it runs; -1 = not
   struct Host {
     std::string address;  // how the other hosts reach it (IPv4 address or DNS name)
     Place place;
@@ -76,7 +78,7 @@ Graph load_graph(const std::string& path);
 
 /// Applies `node.key=value` overrides (from the command line) on top of the file's parameters;
 /// `settings.<key>=value` sets a graph-wide setting instead (roudi, dds_domain, log_dir,
-/// data_dir). Throws Error(usage) for a word not of that form, an unknown node or setting.
+/// data_dir, roudi_priority, cpu_dma_latency_us). Throws Error(usage) for a word not of that form, an unknown node or setting.
 void apply_overrides(Graph& g, const std::vector<std::string>& overrides);
 
 /// `value` with every ${data_dir} replaced by `data_dir`. Any other ${...}, or ${data_dir} while

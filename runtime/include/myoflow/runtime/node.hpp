@@ -23,11 +23,13 @@
 
 #include "myoflow/runtime/latency_histogram.hpp"
 #include "myoflow/runtime/params.hpp"
+#include "myoflow/runtime/scheduling.hpp"
 #include "myoflow/runtime/transport.hpp"
 
 namespace myoflow::runtime {
 
-/// Parameters every node has, in addition to its stage's own.
+/// Parameters every node has, in addition to its stage's own (and the sched.* ones of
+/// scheduling_params()).
 std::vector<ParamSpec> node_params(std::string_view stage);
 
 class Node {
@@ -110,6 +112,7 @@ class Node {
   std::string name_;
   std::uint16_t stage_id_ = 0;
   SignalMask mask_;
+  SchedulingResult placed_;  // sched.* applied before any thread exists: every thread inherits it
   Transport transport_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> closing_{false};
