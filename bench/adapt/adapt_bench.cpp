@@ -3,10 +3,14 @@
 // "scadann-session" in its docstring): DANN for a fixed number of epochs (two steps per iteration,
 // the authors' weights), pseudo-labels through the stability heuristic with look-back, then step 3
 // for a fixed number of epochs. Same data, same batch sizes, same epoch counts on both sides.
+// Beside the session, timed on its own: supervised training of a fresh network on the labelled
+// source for --epochs-supervised epochs (batch 128; 0 leaves it out).
 //
 //   build/bin/myoflow-bench-adapt --source <extract folder> --target <extract folder>
-//       [--epochs-dann 20] [--epochs-step3 20] [--archs tsd-dnn,convnet] [--threads 1,2] [--no-torch] [--csv FILE]
-// --csv writes every row (arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas) for `myoflow bench adapt`;
+//       [--epochs-dann 20] [--epochs-step3 20] [--epochs-supervised 20] [--archs tsd-dnn,convnet] [--threads 1,2]
+//       [--no-torch] [--csv FILE]
+// --csv writes every row (arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s) for
+// `myoflow bench adapt`;
 // blas is the BLAS the PyTorch peer ran on ("own" for ours). On the reference BLAS no ratio is printed.
 //
 // The folders are `myoflow extract --features tsd,spectrogram` outputs (labels.npy of the source
@@ -38,7 +42,7 @@ namespace {
 
 struct Options {
   std::string source, target;
-  int epochs_dann = 20, epochs_step3 = 20;
+  int epochs_dann = 20, epochs_step3 = 20, epochs_supervised = 20;
   std::vector<std::string> archs = {"tsd-dnn", "convnet"};
   std::string threads = "1,2";
   bool torch = true;
@@ -47,23 +51,35 @@ struct Options {
 
 struct Timing {
   double dann_s = 0, relabel_s = 0, step3_s = 0;
+  double supervised_s = 0;  // not part of total(): a run of its own
   std::size_t kept = 0;
   double total() const { return dann_s + relabel_s + step3_s; }
 };
 
-Timing run_ours(const std::string& arch, const adapt::Dataset& source, const adapt::Examples& target,
-                const Options& o) {
-  std::unique_ptr<model::Network> net;
+std::unique_ptr<model::Network> fresh_network(const std::string& arch, std::size_t n_inputs) {
   if (arch == "tsd-dnn") {
     model::TsdDnnConfig c;
-    c.n_inputs = source.example_size;
-    net = std::make_unique<model::TsdDnn>(c);
-  } else {
-    net = std::make_unique<model::SpectrogramConvNet>(model::ConvNetConfig{});
+    c.n_inputs = n_inputs;
+    return std::make_unique<model::TsdDnn>(c);
   }
+  return std::make_unique<model::SpectrogramConvNet>(model::ConvNetConfig{});
+}
+
+Timing run_ours(const std::string& arch, const adapt::Dataset& source, const adapt::Examples& target,
+                const Options& o) {
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
   Timing t;
+  if (o.epochs_supervised > 0) {
+    auto sup = fresh_network(arch, source.example_size);
+    adapt::FitConfig fc = adapt::fit_config(128);
+    fc.max_epochs = o.epochs_supervised;
+    fc.patience = o.epochs_supervised + 1;
+    const auto s0 = clock();
+    adapt::train_supervised(*sup, source, fc);
+    t.supervised_s = secs(s0, clock());
+  }
+  auto net = fresh_network(arch, source.example_size);
   // Fixed epoch counts: early stopping never triggers (patience above the epoch count).
   adapt::DannConfig dc;
   dc.fit = adapt::fit_config(128);
@@ -103,23 +119,25 @@ int main(int argc, char** argv) {
     else if (a == "--target") o.target = next();
     else if (a == "--epochs-dann") o.epochs_dann = std::stoi(next());
     else if (a == "--epochs-step3") o.epochs_step3 = std::stoi(next());
+    else if (a == "--epochs-supervised") o.epochs_supervised = std::stoi(next());
     else if (a == "--archs") o.archs = runtime::split_list(next());
     else if (a == "--threads") o.threads = next();
     else if (a == "--no-torch") o.torch = false;
     else if (a == "--csv") o.csv = next();
     else {
-      fmt::print(stderr, "usage: {} --source DIR --target DIR [--epochs-dann N] [--epochs-step3 N] [--archs a,b] "
-                 "[--threads 1,2] [--no-torch] [--csv FILE]\n", argv[0]);
+      fmt::print(stderr, "usage: {} --source DIR --target DIR [--epochs-dann N] [--epochs-step3 N] [--epochs-supervised N] "
+                 "[--archs a,b] [--threads 1,2] [--no-torch] [--csv FILE]\n", argv[0]);
       return 64;
     }
   }
   try {
     if (o.source.empty() || o.target.empty()) throw Error(Exit::usage, "--source and --target are required");
-    std::string csv = "arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas\n";
-    fmt::print("SCADANN, one session: DANN {} epochs (batch 128), heuristic with look-back, step 3 {} epochs (batch 64)\n",
-               o.epochs_dann, o.epochs_step3);
-    fmt::print("{:<9} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7}\n", "arch", "impl", "threads", "dann s", "relabel s",
-               "step3 s", "total s", "kept");
+    std::string csv = "arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s\n";
+    fmt::print("SCADANN, one session: DANN {} epochs (batch 128), heuristic with look-back, step 3 {} epochs (batch 64); "
+               "apart, supervised training {} epochs (batch 128)\n",
+               o.epochs_dann, o.epochs_step3, o.epochs_supervised);
+    fmt::print("{:<9} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>12}\n", "arch", "impl", "threads", "dann s", "relabel s",
+               "step3 s", "total s", "kept", "supervised s");
     for (const auto& arch : o.archs) {
       const std::string set = arch == "tsd-dnn" ? "tsd" : "spectrogram";
       // The 3DC gesture ids 0..10 are the class indices.
@@ -131,10 +149,10 @@ int main(int argc, char** argv) {
         model::set_threads(std::stoi(th));
         const Timing t = run_ours(arch, source, target, o);
         if (ours.total() == 0 || t.total() < ours.total()) ours = t;
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", arch, "myoflow", model::threads(),
-                   t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept);
-        csv += fmt::format("{},myoflow,{},{:.3f},{:.3f},{:.3f},{:.3f},{},own\n", arch, model::threads(), t.dann_s,
-                           t.relabel_s, t.step3_s, t.total(), t.kept);
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}\n", arch, "myoflow",
+                   model::threads(), t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
+        csv += fmt::format("{},myoflow,{},{:.3f},{:.3f},{:.3f},{:.3f},{},own,{:.3f}\n", arch, model::threads(), t.dann_s,
+                           t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
         std::fflush(stdout);
       }
       if (!o.torch) continue;
@@ -147,7 +165,8 @@ int main(int argc, char** argv) {
       auto p = runtime::ChildProcess::spawn(
           {"/usr/bin/python3", script, "--source-x", o.source + "/" + set + ".npy", "--source-y", o.source + "/labels.npy",
            "--target-x", o.target + "/" + set + ".npy", "--arch", arch, "--epochs-dann", std::to_string(o.epochs_dann),
-           "--epochs-step3", std::to_string(o.epochs_step3), "--threads", o.threads},
+           "--epochs-step3", std::to_string(o.epochs_step3), "--epochs-supervised", std::to_string(o.epochs_supervised),
+           "--threads", o.threads},
           po);
       const auto code = p.wait(7200);
       if (!code || *code != 0) {
@@ -175,13 +194,14 @@ int main(int argc, char** argv) {
         const bool reference_blas = blas == "reference-blas";
         const std::string ratio = reference_blas ? std::string("no ratio: PyTorch ran on the reference BLAS (apt-get install libopenblas0-pthread)")
                                                  : fmt::format("PyTorch / best myoflow {:.2f}x", num("total_s") / ours.total());
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}   {}; BLAS {} (built for {}), oneDNN {} ({})\n",
+        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}   {}; BLAS {} (built for {}), "
+                   "oneDNN {} ({})\n",
                    arch, impl, static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"),
-                   num("total_s"), static_cast<long>(num("kept")), ratio, blas, text("build_blas"), onednn ? "on" : "off",
-                   text("build_onednn"));
-        csv += fmt::format("{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n", arch, impl, static_cast<int>(num("threads")),
-                           num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"), static_cast<long>(num("kept")),
-                           blas);
+                   num("total_s"), static_cast<long>(num("kept")), num("supervised_s"), ratio, blas, text("build_blas"),
+                   onednn ? "on" : "off", text("build_onednn"));
+        csv += fmt::format("{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{:.3f}\n", arch, impl,
+                           static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"),
+                           num("total_s"), static_cast<long>(num("kept")), blas, num("supervised_s"));
       }
     }
     if (!o.csv.empty()) std::ofstream(o.csv) << csv;

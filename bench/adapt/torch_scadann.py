@@ -26,6 +26,11 @@ layer (forward identity, backward -lambda * grad, lambda = 1) between the featur
 Protocol, run once per thread count, every run starting from the same seeded initial model:
  0. (not timed) seeded random 10 % of the source held out as validation (not stratified; size ceil(0.1 N) as
     sklearn's train_test_split).
+ S. (timed on its own, not in total_s) supervised training of a fresh copy of the initial model on the
+    labelled source-train, ES epochs, fixed count: the same Adam and plateau scheduler; per epoch a shuffled
+    permutation in batches of batch-dann, drop_last; per iteration zero_grad, train mode, CE(gesture, y),
+    backward, step; after each epoch the source-validation CE steps the scheduler. The RNGs are reseeded after it,
+    so the session below sees the same random streams with or without it.
  1. DANN, E1 epochs, fixed count (no early stopping), Adam(lr 0.002515 tsd-dnn / 0.001316 convnet,
     betas (0.5, 0.999), eps 1e-8), ReduceLROnPlateau(min, factor 0.2, patience 5, other defaults) stepped on the
     per-epoch source-validation CE (eval mode, one batch, no_grad). Each epoch: shuffled source-train and
@@ -49,13 +54,13 @@ throw-away copy of the model; RNGs are reseeded afterwards, so every thread coun
 
 Output: one JSON line per thread count on stdout (timings from time.perf_counter):
   impl, torch, blas, arch, threads, n_source, n_target, kept, epochs_dann, epochs_step3, dann_s, relabel_s,
-  step3_s, total_s, final_val_loss, and as extras relabel_infer_s, relabel_heuristic_s (the two parts of
+  step3_s, total_s, final_val_loss, supervised_s (phase S), and as extras relabel_infer_s, relabel_heuristic_s (the two parts of
   relabel_s), n_val_source, n_pseudo_train, n_pseudo_val, iters_dann, iters_step3, final_val_loss_dann,
   blas_libs, blas_threads, mkldnn, omp_wait_policy.
 
 Usage:
   torch_scadann.py --source-x SX.npy --source-y SY.npy --target-x TX.npy --arch tsd-dnn|convnet [--classes 11]
-                   [--epochs-dann 20] [--epochs-step3 20] [--batch-dann 128] [--batch-step3 64]
+                   [--epochs-dann 20] [--epochs-step3 20] [--epochs-supervised 20] [--batch-dann 128] [--batch-step3 64]
                    [--threads 1,2] [--seed 1] [--init DIR]
   torch_scadann.py --synthetic N_S N_T --arch ... [--n-inputs 385] [--save-synthetic DIR] [...]
                    (seeded random data instead of files, for a smoke test; DIR receives the data as .npy)
@@ -337,6 +342,33 @@ def run_session(args, init_state, data, threads, setters, blas, blas_libs):
         dann_iteration(warm, wopt, xs_tr[:b], ys_tr[:b], xt[:b], z, o)
     del warm, wopt
 
+    # S. supervised training of a fresh model from the same initial weights (timed on its own)
+    torch.manual_seed(args.seed)
+    gen = torch.Generator().manual_seed(args.seed)
+    t_sup0 = time.perf_counter()
+    iters_sup = 0
+    if args.epochs_supervised > 0:
+        sup = build(args.arch, args.n_inputs, args.classes)
+        sup.load_state_dict(init_state)
+        sopt, ssched = make_opt(sup, args.arch)
+        bs = args.batch_dann
+        n = xs_tr.shape[0]
+        for _ in range(args.epochs_supervised):
+            perm = torch.randperm(n, generator=gen)
+            for k in range(n // bs):
+                idx = perm[k * bs:(k + 1) * bs]
+                sopt.zero_grad()
+                sup.train()
+                g, _ = sup(xs_tr.index_select(0, idx))
+                F.cross_entropy(g, ys_tr.index_select(0, idx)).backward()
+                sopt.step()
+                iters_sup += 1
+            vl_sup = val_loss(sup, xs_val, ys_val)
+            if not math.isnan(vl_sup):
+                ssched.step(vl_sup)
+        del sup, sopt
+    supervised_s = time.perf_counter() - t_sup0
+
     torch.manual_seed(args.seed)
     gen = torch.Generator().manual_seed(args.seed)
     rng = np.random.RandomState(args.seed + 1)
@@ -402,6 +434,7 @@ def run_session(args, init_state, data, threads, setters, blas, blas_libs):
             "relabel_infer_s": t1b - t1, "relabel_heuristic_s": t2 - t1b,
             "n_val_source": int(xs_val.shape[0]), "n_pseudo_train": int(len(p_tr)), "n_pseudo_val": int(len(p_val)),
             "iters_dann": iters_dann, "iters_step3": iters_s3, "final_val_loss_dann": num(vl_dann),
+            "supervised_s": supervised_s, "epochs_supervised": args.epochs_supervised, "iters_supervised": iters_sup,
             "blas_libs": blas_libs, "blas_threads": blas_threads,
             "mkldnn": bool(torch.backends.mkldnn.is_available() and torch.backends.mkldnn.enabled),
             "build_blas": build_config("BLAS_INFO"), "build_onednn": build_config("oneDNN"),
@@ -454,6 +487,7 @@ def main():
     ap.add_argument("--classes", type=int, default=11)
     ap.add_argument("--epochs-dann", type=int, default=20)
     ap.add_argument("--epochs-step3", type=int, default=20)
+    ap.add_argument("--epochs-supervised", type=int, default=20)
     ap.add_argument("--batch-dann", type=int, default=128)
     ap.add_argument("--batch-step3", type=int, default=64)
     ap.add_argument("--threads", default="1,2")

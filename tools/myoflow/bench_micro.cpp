@@ -226,18 +226,23 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                                    "--target",       target,
                                    "--epochs-dann",  std::to_string(o.quick ? 1 : o.epochs_dann),
                                    "--epochs-step3", std::to_string(o.quick ? 1 : o.epochs_step3),
+                                   "--epochs-supervised", std::to_string(o.quick ? 1 : o.epochs_supervised),
                                    "--archs",        o.quick ? std::string("tsd-dnn") : o.archs,
                                    "--threads",      o.quick ? std::string("1") : o.threads,
                                    "--csv",          dir + "/results.csv"};
   if (o.quick || !o.torch) args.push_back("--no-torch");
   run_executable("myoflow-bench-adapt", args, dir, 4 * 3600);
   const auto rows = read_csv(dir + "/results.csv");
-  std::map<std::string, double> best_ours;  // per network, myoflow's fastest thread count
+  // Per network, myoflow's fastest thread count, for the session and for the supervised run.
+  std::map<std::string, double> best_ours, best_sup;
   for (const auto& r : rows)
     if (field(r, "impl") == "myoflow") {
-      double& b = best_ours[field(r, "arch")];
-      b = b > 0 ? std::min(b, number(r, "total_s")) : number(r, "total_s");
+      for (auto [best, key] : {std::pair{&best_ours, "total_s"}, std::pair{&best_sup, "supervised_s"}}) {
+        double& b = (*best)[field(r, "arch")];
+        b = b > 0 ? std::min(b, number(r, key)) : number(r, key);
+      }
     }
+  const int epochs_sup = o.quick ? 1 : o.epochs_supervised;
   // One training epoch of each kind: the step's time over its fixed epoch count.
   const double epochs_dann = o.quick ? 1 : o.epochs_dann, epochs_step3 = o.quick ? 1 : o.epochs_step3;
   std::string body = fmt::format(
@@ -251,6 +256,12 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
       o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
       o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`");
   std::vector<plot::BarRow> bars;
+  std::string sup_body = fmt::format(
+      "\n## Supervised training\n\nA fresh network from its seeded initial weights, trained on the labelled source for "
+      "{} epochs (batch 128, fixed count, the same Adam and plateau schedule), timed apart from the session above. "
+      "ratio = time / myoflow's best for that network.\n\n"
+      "| network | implementation | threads | supervised s | s per epoch | ratio |\n|---|---|---:|---:|---:|---:|\n",
+      epochs_sup);
   for (const auto& r : rows) {
     const double best = best_ours[field(r, "arch")];
     // A peer on the reference BLAS is not the one its users run: no ratio against it.
@@ -265,7 +276,14 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                         blas);
     bars.push_back({case_label(r, "arch"),
                     {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
+    const double sup = number(r, "supervised_s"), best_s = best_sup[field(r, "arch")];
+    sup_body += fmt::format("| {} | {} | {} | {:.2f} | {:.3f} | {} |\n", field(r, "arch"), field(r, "impl"),
+                            field(r, "threads"), sup, epochs_sup > 0 ? sup / epochs_sup : 0.0,
+                            blas == "reference-blas" ? std::string("none: reference BLAS")
+                            : best_s > 0             ? fmt::format("{:.2f}", sup / best_s)
+                                                     : std::string());
   }
+  if (epochs_sup > 0) body += sup_body;
   finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",
          plot::bar_svg("Time of one SCADANN adaptation", {"DANN", "step 3", "total"}, bars));
   if (o.work_dir.empty()) {  // the bundled extracts were ours alone

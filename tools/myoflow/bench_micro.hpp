@@ -34,6 +34,7 @@ struct BenchAdaptOptions {
   std::string source;   // extract folder (labelled); "" = the bundled recording's train block
   std::string target;   // extract folder (labels unread); "" = the bundled recording's test block
   int epochs_dann = 23, epochs_step3 = 44;
+  int epochs_supervised = 20;  // a supervised training of a fresh network, timed apart; 0 = none
   std::string archs = "tsd-dnn,convnet";
   std::string threads = "1,2";
   bool torch = true;

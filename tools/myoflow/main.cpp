@@ -96,6 +96,8 @@ int main(int argc, char** argv) {
   ba_cmd->add_option("--target", ba.target, "unlabelled extract folder; default: the bundled test block");
   ba_cmd->add_option("--epochs-dann", ba.epochs_dann, "DANN epochs")->capture_default_str();
   ba_cmd->add_option("--epochs-step3", ba.epochs_step3, "step-3 epochs")->capture_default_str();
+  ba_cmd->add_option("--epochs-supervised", ba.epochs_supervised,
+                     "epochs of a supervised training timed apart (0: none)")->capture_default_str();
   ba_cmd->add_option("--archs", ba.archs, "networks: tsd-dnn, convnet")->capture_default_str();
   ba_cmd->add_option("--threads", ba.threads, "thread counts to time")->capture_default_str();
   ba_cmd->add_flag("!--no-torch", ba.torch, "leave PyTorch out");
