@@ -40,6 +40,7 @@ struct DemoOptions {
   std::string transport = "iox";   // of every edge
   std::string pace;                // ingest.pace; "" = x10 (3DC), x4 (cross-day)
   bool no_session_ids = false;     // ingest.session_ids=none: adapt must detect each new donning
+  std::uint64_t seed = 1;          // of the calibration training (train --seed) and of adapt (adapt.seed)
   double timeout_s = 600;
   std::string work_dir;  // logs; "" = a fresh folder under /tmp
   std::string web;       // the web monitor's ADDR:PORT; "" = none

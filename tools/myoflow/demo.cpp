@@ -125,7 +125,8 @@ pipeline::Graph demo_graph(const DemoOptions& o, const Profile& pr, const std::s
                                   {"labels", "labels"}, {"labels.transport", t}, {"labels.depth", "256"},
                                   {"model", "model"}, {"model.transport", t}, {"source", dir + "/source"},
                                   {"model_file", model}, {"store", dir + "/store"}, {"method", o.method},
-                                  {"policy", pr.policy}, {"max_epochs", std::to_string(pr.epochs)}},
+                                  {"policy", pr.policy}, {"max_epochs", std::to_string(pr.epochs)},
+                                  {"seed", std::to_string(o.seed)}},
                                  pr.adapt));
     a.respawn = "on-failure";  // it resumes from its store
     a.required = false;        // the live path goes on without it
@@ -253,7 +254,7 @@ int run_live_graph(const DemoOptions& o, const std::string& dir, bool print) {
   };
   std::vector<std::pair<std::string, std::vector<std::string>>> steps = {
       {"calibrate-train", command({"train", "--source", pr.train_source, "--features", "tsd", "--arch", "tsd-dnn",
-                                   "--out", dir + "/start.myom"})}};
+                                   "--seed", std::to_string(o.seed), "--out", dir + "/start.myom"})}};
   if (o.method != "off")
     steps.push_back({"calibrate-extract", command({"extract", "--source", pr.train_source, "--features", "tsd",
                                                    "--out", dir + "/source"})});

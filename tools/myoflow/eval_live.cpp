@@ -123,6 +123,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
     d.train_source = fmt::format("kanoga:{}?subject={}&day=1", o.data, s);
     d.source = fmt::format("kanoga:{}?subject={}&day={}&order=shuffled&seed={}", o.data, s, fmt::join(days, ","), o.seed);
     d.method = method;
+    d.seed = o.seed;  // the calibration model and the adaptations, as the offline protocol's training
     d.policy = o.policy;
     d.pace = o.pace;
     if (o.max_epochs > 0) d.epochs = o.max_epochs;

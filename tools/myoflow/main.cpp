@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor> (default: x10, or x4)");
   demo_cmd->add_flag("--no-session-ids", demo.no_session_ids,
                      "the stream names no session (every block session 0): adapt detects each new donning itself");
+  demo_cmd->add_option("--seed", demo.seed, "seed of the calibration training and of the adaptations")
+      ->capture_default_str();
   demo_cmd->add_option("--work-dir", demo.work_dir, "folder for the stages' logs (default: a new one under /tmp)");
   auto* demo_web = demo_cmd->add_option("--web", demo.web, "serve the web monitor on ADDR:PORT while the graph runs "
                                                           "(default 127.0.0.1:8765; 0 as the port: any free one)")
