@@ -1,7 +1,8 @@
 #pragma once
 // Node: the lifecycle every stage process shares.
 //
-//   parse `key=value` parameters  ->  connect (RouDi / DDS)  ->  ports  ->  ready()
+//   parse `key=value` parameters  ->  place (sched.*: class, nice, CPUs)  ->  connect (RouDi / DDS)
+//   ->  ports  ->  ready()
 //   ->  loop { wait(); take inputs; publish outputs }  until stop() or SIGINT/SIGTERM
 //   ->  ports, then the transport, torn down in reverse order.
 //
