@@ -259,11 +259,12 @@ std::string WebMonitor::State::status_json(const StatusBoard& board, std::int64_
     nodes += fmt::format(
         "{}{{\"id\":{},\"stage\":{},\"state\":{},\"pid\":{},\"restarts\":{},\"exit_code\":{},\"stats\":{},"
         "\"rate_hz\":{},\"messages\":{},\"dropped\":{},\"gaps\":{},\"p50_us\":{},\"p99_us\":{},\"max_us\":{},"
-        "\"last_log\":{},\"ports\":[{}]}}",
+        "\"cpu_share\":{},\"last_log\":{},\"ports\":[{}]}}",
         nodes.empty() ? "" : ",", runtime::json_quote(n.id), runtime::json_quote(n.stage), runtime::json_quote(n.state), n.pid, n.restarts,
         n.exit_code ? std::to_string(*n.exit_code) : "null", n.has_stats, num(n.rate_hz), n.messages, n.dropped, n.gaps,
         lat ? num(static_cast<double>(n.p50_ns) / 1e3) : "null", lat ? num(static_cast<double>(n.p99_ns) / 1e3) : "null",
-        lat ? num(static_cast<double>(n.max_ns) / 1e3) : "null", runtime::json_quote(last_logs[n.id]), ports);
+        lat ? num(static_cast<double>(n.max_ns) / 1e3) : "null", n.has_stats ? num(n.cpu_share) : "null",
+        runtime::json_quote(last_logs[n.id]), ports);
   }
   std::string hops;
   for (auto& [key, v] : hop_ns) {

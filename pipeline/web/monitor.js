@@ -95,11 +95,11 @@ function drawGraph(g) {
   nodes.replaceChildren();
   for (const n of g.nodes) {
     const tr = el("tr", { "data-node": n.id });
-    for (const k of ["id", "stage", "state", "pid", "rate", "dropped", "gaps", "p50", "p99", "restarts"])
+    for (const k of ["id", "stage", "state", "pid", "rate", "dropped", "gaps", "p50", "p99", "cpu", "restarts"])
       tr.append(el("td", { "data-k": k, class: ["id", "stage", "state"].includes(k) ? "" : "num" },
                    k === "id" ? n.id : k === "stage" ? n.stage : "–"));
     const log = el("tr", { class: "log", "data-log": n.id });
-    log.append(el("td", { colspan: "10", "data-k": "log" }, ""));
+    log.append(el("td", { colspan: "11", "data-k": "log" }, ""));
     nodes.append(tr, log);
   }
 }
@@ -126,6 +126,7 @@ function showStatus(s) {
       cell(tr, "gaps", n.gaps);
       cell(tr, "p50", fmt(n.p50_us));
       cell(tr, "p99", fmt(n.p99_us));
+      cell(tr, "cpu", n.cpu_share === null ? "–" : fmt(100 * n.cpu_share));
       cell(tr, "restarts", n.restarts);
       const log = document.querySelector(`#nodes tr[data-log="${CSS.escape(n.id)}"]`);
       if (log) cell(log, "log", n.last_log || "");

@@ -132,6 +132,9 @@ try {
   const rates = await page.evaluate(() =>
     [...document.querySelectorAll("#nodes tbody tr[data-node]")].map((r) => Number(r.querySelector('[data-k="rate"]').textContent)));
   check(rates.some((r) => r > 10), `a node's rate is shown (${rates.join(", ")})`);
+  const cpus = await page.evaluate(() =>
+    [...document.querySelectorAll("#nodes tbody tr[data-node]")].map((r) => r.querySelector('[data-k="cpu"]').textContent));
+  check(cpus.some((c) => Number(c) > 0), `a node's CPU share is shown (${cpus.join(", ")})`);
 
   // The predicted gesture changes as the user moves (the recording's gestures follow each other).
   const seen = new Set();

@@ -178,7 +178,7 @@ TEST_CASE("with --json the live view is one JSON object per node per period, the
     CHECK(line.back() == '}');
     if (line.find("\"event\":\"status\"") != std::string::npos) {
       ++status;
-      for (const char* key : {"time", "restarts", "uptime_s", "rate_hz", "messages", "dropped", "gaps"})
+      for (const char* key : {"time", "restarts", "uptime_s", "rate_hz", "messages", "dropped", "gaps", "cpu_share"})
         CHECK(json_number(line, key) >= 0);
       CHECK(line.find("\"compute_p99_us\":") != std::string::npos);
       if (line.find("\"node\":\"filter\"") != std::string::npos && line.find("\"state\":\"running\"") != std::string::npos &&
