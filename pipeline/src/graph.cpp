@@ -2,9 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
+#include <iterator>
 #include <set>
-#include <tuple>
 
 #include "myoflow/runtime/error.hpp"
 
@@ -37,6 +38,15 @@ void only_keys(const std::string& file, const YAML::Node& map, const std::set<st
   }
 }
 
+// The integer settings whose range is all there is to check, in the file and on the command line.
+struct IntSetting {
+  const char* key;
+  int low, high;
+  int Graph::*field;
+};
+constexpr IntSetting int_settings[] = {{"roudi_priority", 0, 99, &Graph::roudi_priority},
+                                       {"cpu_dma_latency_us", -1, 1'000'000, &Graph::cpu_dma_latency_us}};
+
 }  // namespace
 
 const Param* Node::param(const std::string& key) const noexcept {
@@ -64,17 +74,17 @@ Graph load_graph(const std::string& path) {
     only_keys(path, s,
               {"roudi", "dds_domain", "hosts", "log_dir", "data_dir", "shm_group", "roudi_priority", "cpu_dma_latency_us"},
               "settings");
-    for (const auto& [key, lo, hi, to] : {std::tuple{"roudi_priority", 0, 99, &g.roudi_priority},
-                                          std::tuple{"cpu_dma_latency_us", -1, 1'000'000, &g.cpu_dma_latency_us}}) {
-      const auto v = s[key];
+    for (const IntSetting& is : int_settings) {
+      const auto v = s[is.key];
       if (!v) continue;
-      int x = lo - 1;
+      int x = is.low - 1;
       try {
         x = v.as<int>();
       } catch (const YAML::Exception&) {
       }
-      if (x < lo || x > hi) fail(place_of(path, v), fmt::format("settings.{} must be a number {}..{}", key, lo, hi));
-      *to = x;
+      if (x < is.low || x > is.high)
+        fail(place_of(path, v), fmt::format("settings.{} must be a number {}..{}", is.key, is.low, is.high));
+      g.*is.field = x;
     }
     if (s["shm_group"]) {
       g.shm_group = scalar(path, s["shm_group"], "settings.shm_group");
@@ -186,13 +196,14 @@ void apply_overrides(Graph& g, const std::vector<std::string>& overrides) {
         if (ec != std::errc{} || end != value.data() + value.size() || d > 230)
           throw Error(Exit::usage, "override '{}': settings.dds_domain is a number 0..230", o);
         g.dds_domain = d;
-      } else if (key == "roudi_priority" || key == "cpu_dma_latency_us") {
-        const bool prio = key == "roudi_priority";
+      } else if (const auto is = std::find_if(std::begin(int_settings), std::end(int_settings),
+                                              [&](const IntSetting& i) { return key == i.key; });
+                 is != std::end(int_settings)) {
         int x = 0;
         const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), x);
-        if (ec != std::errc{} || end != value.data() + value.size() || x < (prio ? 0 : -1) || x > (prio ? 99 : 1'000'000))
-          throw Error(Exit::usage, "override '{}': settings.{} is a number {}", o, key, prio ? "0..99" : "-1..1000000");
-        (prio ? g.roudi_priority : g.cpu_dma_latency_us) = x;
+        if (ec != std::errc{} || end != value.data() + value.size() || x < is->low || x > is->high)
+          throw Error(Exit::usage, "override '{}': settings.{} is a number {}..{}", o, key, is->low, is->high);
+        g.*is->field = x;
       } else {
         throw Error(Exit::usage,
                     "override '{}': settings.{} cannot be set from the command line (roudi, dds_domain, log_dir, "

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "myoflow/runtime/error.hpp"
 
@@ -29,21 +30,6 @@ std::vector<pid_t> threads_of(pid_t pid) {
   }
   if (tids.empty()) tids.push_back(pid);  // no /proc: the main thread at least
   return tids;
-}
-
-std::string joined(const std::vector<std::string>& parts, std::string_view separator) {
-  std::string t;
-  for (const auto& p : parts) {
-    if (!t.empty()) t.append(separator);
-    t.append(p);
-  }
-  return t;
-}
-
-std::string cpu_text(const std::vector<int>& cpus) {
-  std::vector<std::string> parts;
-  for (int c : cpus) parts.push_back(std::to_string(c));
-  return joined(parts, ",");
 }
 
 }  // namespace
@@ -112,9 +98,9 @@ SchedulingResult apply_scheduling(pid_t pid, const Scheduling& s) {
     int failed = 0;
     for (pid_t t : tids) failed += sched_setaffinity(t, sizeof set, &set) != 0 ? 1 : 0;
     if (failed == 0)
-      applied.push_back("CPUs " + cpu_text(s.cpus));
+      applied.push_back(fmt::format("CPUs {}", fmt::join(s.cpus, ",")));
     else
-      refused.push_back(fmt::format("CPUs {} refused ({}): any CPU", cpu_text(s.cpus), std::strerror(errno)));
+      refused.push_back(fmt::format("CPUs {} refused ({}): any CPU", fmt::join(s.cpus, ","), std::strerror(errno)));
   }
   const auto set_nice = [&](int nice) {
     for (pid_t t : tids)
@@ -150,8 +136,8 @@ SchedulingResult apply_scheduling(pid_t pid, const Scheduling& s) {
       refused.push_back(fmt::format("nice {} refused ({}; a negative nice needs CAP_SYS_NICE or RLIMIT_NICE)", s.nice,
                                     std::strerror(errno)));
   }
-  r.applied = joined(applied, ", ");
-  r.warning = joined(refused, "; ");
+  r.applied = fmt::format("{}", fmt::join(applied, ", "));
+  r.warning = fmt::format("{}", fmt::join(refused, "; "));
   return r;
 }
 

@@ -9,8 +9,6 @@
 
 #include <fmt/format.h>
 
-#include <sstream>
-
 #include "fault.hpp"
 
 using namespace myoflow::runtime;
@@ -46,23 +44,6 @@ nodes:
                      live, model);
 }
 
-// CPU seconds a process has used (utime + stime of /proc/<pid>/stat), 0 if it is gone.
-double cpu_s(pid_t pid) {
-  try {
-    const std::string s = read_file("/proc/" + std::to_string(pid) + "/stat");
-    std::istringstream in(s.substr(s.rfind(')') + 2));
-    std::string field;
-    long long utime = 0, stime = 0;
-    for (int i = 3; i <= 15 && in >> field; ++i) {
-      if (i == 14) utime = std::stoll(field);
-      if (i == 15) stime = std::stoll(field);
-    }
-    return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
-  } catch (...) {
-    return 0;
-  }
-}
-
 }  // namespace
 
 TEST_SUITE("fault.starvation") {
@@ -78,7 +59,7 @@ TEST_CASE("under CPU hogs on its core the graph runs to its end, and RouDi decla
   Launch l(dir, write_graph(dir, "starvation", graph(model)), {"--quiet"});
   const auto code = l.process.wait(180);
   double hog_cpu = 0;
-  for (auto& h : hogs) hog_cpu += cpu_s(h.pid());
+  for (auto& h : hogs) hog_cpu += cpu_seconds(h.pid());
   for (auto& h : hogs) h.stop(0);
   REQUIRE_MESSAGE(code.has_value(), "the graph did not end within 180 s under the hogs");
   CHECK_MESSAGE(*code == 0, text_of(l.log));

@@ -14,7 +14,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <thread>
 
 #include "myoflow/eval/algorithmic_delay.hpp"
@@ -141,21 +140,6 @@ Expected expected_messages(const pipeline::Graph& g, const pipeline::CheckResult
   return e;
 }
 
-// CPU seconds (user + system) a live process has used so far; 0 if it is gone.
-double cpu_seconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string text;
-  std::getline(in, text);
-  const auto close = text.rfind(')');  // the command name may hold spaces
-  if (close == std::string::npos) return 0;
-  std::istringstream fields(text.substr(close + 2));
-  std::string f;
-  double ticks = 0;
-  for (int i = 3; i <= 15 && fields >> f; ++i)
-    if (i == 14 || i == 15) ticks += std::stod(f);  // utime, stime
-  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
 // The load of --stress: `myoflow adapt` at lower priority, started again each time it ends,
 // until stop().
 class StressLoad {
@@ -244,12 +228,39 @@ std::vector<StageRow> read_stages_csv(const std::string& path) {
   return rows;
 }
 
+// One node's CPU over a run: its process's CPU time (all threads) over its lifetime, from its
+// last StageStats; per message, over the messages on its first output (its input for the sink).
+struct CpuRow {
+  std::string node;
+  double uptime_s = 0, cpu_s = 0;
+  std::uint64_t messages = 0;
+  double share() const noexcept { return uptime_s > 0 ? cpu_s / uptime_s : 0; }
+  double us_per_message() const noexcept { return messages > 0 ? cpu_s * 1e6 / static_cast<double>(messages) : 0; }
+};
+
+std::vector<CpuRow> cpu_rows(const std::vector<StageRow>& stages) {
+  std::vector<CpuRow> rows;
+  std::map<std::uint32_t, std::size_t> at;
+  for (const auto& s : stages) {
+    auto [it, fresh] = at.try_emplace(s.stage_id, rows.size());
+    if (fresh) rows.push_back({s.node, static_cast<double>(s.uptime_ns) / 1e9, static_cast<double>(s.cpu_ns) / 1e9, 0});
+    CpuRow& c = rows[it->second];
+    if (s.direction == "out" && c.messages == 0) c.messages = s.messages;
+  }
+  for (auto& c : rows)
+    if (c.messages == 0)
+      for (const auto& s : stages)
+        if (s.node == c.node && s.direction == "in") c.messages = std::max(c.messages, s.messages);
+  return rows;
+}
+
 struct Run {
   std::string name;
   int exit_code = 0;
   double wall_s = 0;
   std::vector<sink::TraceRecord> records;
   std::vector<StageRow> stages;
+  std::vector<CpuRow> cpu;  // per stage, from `stages`
   sink::RunLatency latency;
   std::uint64_t published_upstream = 0;  // by the node feeding the sink (its last StageStats)
   bool published_final = false;
@@ -291,6 +302,7 @@ Run measure(const std::string& name, pipeline::Graph g, pipeline::Node& sink_nod
                 name, g.file, r.exit_code, lo.work_dir);
   r.records = sink::read_records_csv(records + "/records.csv");
   r.stages = read_stages_csv(records + "/stages.csv");
+  r.cpu = cpu_rows(r.stages);
   return r;
 }
 
@@ -307,32 +319,6 @@ void summarise(Run& r, const std::string& sink_id, const std::string& sink_topic
     r.dropped_in_graph += s.dropped;
     if (s.node != sink_id) r.gaps_in_graph += s.gaps;
   }
-}
-
-// One node's CPU over a run: its process's CPU time (all threads) over its lifetime, from its
-// last StageStats; per message, over the messages on its first output (its input for the sink).
-struct CpuRow {
-  std::string node;
-  double uptime_s = 0, cpu_s = 0;
-  std::uint64_t messages = 0;
-  double share() const noexcept { return uptime_s > 0 ? cpu_s / uptime_s : 0; }
-  double us_per_message() const noexcept { return messages > 0 ? cpu_s * 1e6 / static_cast<double>(messages) : 0; }
-};
-
-std::vector<CpuRow> cpu_rows(const Run& r) {
-  std::vector<CpuRow> rows;
-  std::map<std::uint32_t, std::size_t> at;
-  for (const auto& s : r.stages) {
-    auto [it, fresh] = at.try_emplace(s.stage_id, rows.size());
-    if (fresh) rows.push_back({s.node, static_cast<double>(s.uptime_ns) / 1e9, static_cast<double>(s.cpu_ns) / 1e9, 0});
-    CpuRow& c = rows[it->second];
-    if (s.direction == "out" && c.messages == 0) c.messages = s.messages;
-  }
-  for (auto& c : rows)
-    if (c.messages == 0)
-      for (const auto& s : r.stages)
-        if (s.node == c.node && s.direction == "in") c.messages = std::max(c.messages, s.messages);
-  return rows;
 }
 
 std::string svg_of(const std::string& title, const std::vector<const Run*>& runs) {
@@ -496,7 +482,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
 
   std::string cpu_csv = "run,node,uptime_s,cpu_s,cpu_share,messages,cpu_us_per_message\n";
   for (const auto& r : runs)
-    for (const auto& c : cpu_rows(r))
+    for (const auto& c : r.cpu)
       cpu_csv += fmt::format("{},{},{:.3f},{:.4f},{:.5f},{},{:.2f}\n", r.name, c.node, c.uptime_s, c.cpu_s, c.share(),
                              c.messages, c.us_per_message());
   std::ofstream(out + "/cpu.csv") << cpu_csv;
@@ -578,7 +564,7 @@ int run_bench_latency(const BenchLatencyOptions& o) {
         "messages | CPU µs per message |\n|---|---|---:|---:|---:|---:|---:|\n";
   for (const auto& r : runs) {
     double total = 0;
-    for (const auto& c : cpu_rows(r)) {
+    for (const auto& c : r.cpu) {
       total += c.share();
       md += fmt::format("| {} | {} | {:.1f} | {:.2f} | {:.1f} % | {} | {:.1f} |\n", r.name, c.node, c.uptime_s, c.cpu_s,
                         100 * c.share(), c.messages, c.us_per_message());

@@ -263,12 +263,14 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
       "| network | implementation | threads | supervised s | s per epoch | ratio |\n|---|---|---:|---:|---:|---:|\n",
       epochs_sup);
   for (const auto& r : rows) {
-    const double best = best_ours[field(r, "arch")];
     // A peer on the reference BLAS is not the one its users run: no ratio against it.
     const std::string blas = field(r, "blas");
-    const std::string ratio = blas == "reference-blas" ? std::string("none: reference BLAS")
-                              : best > 0              ? fmt::format("{:.2f}", number(r, "total_s") / best)
-                                                      : std::string();
+    const auto ratio_of = [&](double seconds, double best) {
+      return blas == "reference-blas" ? std::string("none: reference BLAS")
+             : best > 0               ? fmt::format("{:.2f}", seconds / best)
+                                      : std::string();
+    };
+    const std::string ratio = ratio_of(number(r, "total_s"), best_ours[field(r, "arch")]);
     body += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.3f} | {} | {} | {} |\n",
                         field(r, "arch"), field(r, "impl"), field(r, "threads"), number(r, "dann_s"),
                         number(r, "relabel_s"), number(r, "step3_s"), number(r, "total_s"),
@@ -276,12 +278,10 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                         blas);
     bars.push_back({case_label(r, "arch"),
                     {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
-    const double sup = number(r, "supervised_s"), best_s = best_sup[field(r, "arch")];
+    const double sup = number(r, "supervised_s");
     sup_body += fmt::format("| {} | {} | {} | {:.2f} | {:.3f} | {} |\n", field(r, "arch"), field(r, "impl"),
                             field(r, "threads"), sup, epochs_sup > 0 ? sup / epochs_sup : 0.0,
-                            blas == "reference-blas" ? std::string("none: reference BLAS")
-                            : best_s > 0             ? fmt::format("{:.2f}", sup / best_s)
-                                                     : std::string());
+                            ratio_of(sup, best_sup[field(r, "arch")]));
   }
   if (epochs_sup > 0) body += sup_body;
   finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",

@@ -48,6 +48,10 @@ class ChildProcess {
   int ready_fd_ = -1;  // read end of the ready pipe
 };
 
+/// CPU seconds (user + system, every thread) a live process has used so far, from
+/// /proc/<pid>/stat; 0 if it is gone.
+double cpu_seconds(pid_t pid);
+
 /// The folder of the running executable (where the build puts every myoflow binary).
 std::string executable_dir();
 std::string read_file(const std::string& path);  // throws Error if unreadable
