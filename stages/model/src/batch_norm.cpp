@@ -2,10 +2,32 @@
 
 #include <cassert>
 #include <cmath>
+#include <type_traits>
 
 #include "myoflow/runtime/error.hpp"
+#include "parallel.hpp"
 
 namespace myoflow::model {
+namespace {
+
+// Per-channel sums over the rows: block(width, j) sums channels [j, j + width) over every row in
+// order, with width a compile-time 8 or 1, so that a block's sums stay in registers. The blocks
+// are shared between the threads; each channel's sum is the same whoever computes it.
+template <class Block>
+void split_channels(std::size_t c, std::size_t rows, const Block& block) noexcept {
+  const std::size_t blocks = c / 8;
+  detail::split(blocks + 1, blocks / 2, rows * c, [&](std::size_t b0, std::size_t b1) noexcept {
+    for (std::size_t b = b0; b < b1; ++b) {
+      if (b < blocks) {
+        block(std::integral_constant<std::size_t, 8>{}, 8 * b);
+      } else {
+        for (std::size_t j = 8 * blocks; j < c; ++j) block(std::integral_constant<std::size_t, 1>{}, j);
+      }
+    }
+  });
+}
+
+}  // namespace
 
 BatchNorm::BatchNorm(const BatchNormConfig& cfg) : cfg_(cfg) {
   if (cfg.channels == 0 || !(cfg.eps > 0.0) || !(cfg.momentum >= 0.0 && cfg.momentum <= 1.0))
@@ -73,28 +95,38 @@ ConstTensorView BatchNorm::forward(ConstTensorView in, Mode mode) {
     if (stale_) prepare_eval();
     const ConstRowMap scale(scale_.data(), static_cast<Eigen::Index>(c));
     const ConstRowMap shift(shift_.data(), static_cast<Eigen::Index>(c));
-    y = (x.rowwise() * scale).rowwise() + shift;
+    detail::split_half(rows, rows * c, [&](std::size_t r0, std::size_t r1) noexcept {
+      const auto r = static_cast<Eigen::Index>(r0), len = static_cast<Eigen::Index>(r1 - r0);
+      y.middleRows(r, len) = (x.middleRows(r, len).rowwise() * scale).rowwise() + shift;
+    });
     return out_.view();
   }
 
   if (rows < 2)
     throw Error(Exit::usage, "batch norm: a train-mode forward needs more than 1 value per channel, got {} row(s)",
                 rows);
-  // Two passes in double: mean, then the mean squared deviation (biased variance).
-  for (std::size_t j = 0; j < c; ++j) sum_[j] = sq_[j] = 0.0;
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* xr = in.data + r * c;
-    for (std::size_t j = 0; j < c; ++j) sum_[j] += static_cast<double>(xr[j]);
-  }
+  // Two passes in double: mean, then the mean squared deviation (biased variance). Each channel's
+  // sums run over the rows in order; the channels are shared between the threads.
   const double inv_rows = 1.0 / static_cast<double>(rows);
-  for (std::size_t j = 0; j < c; ++j) sum_[j] *= inv_rows;  // now the mean
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* xr = in.data + r * c;
-    for (std::size_t j = 0; j < c; ++j) {
-      const double d = static_cast<double>(xr[j]) - sum_[j];
-      sq_[j] += d * d;
+  double* sums = sum_.data();
+  double* devs = sq_.data();
+  split_channels(c, rows, [&](auto width, std::size_t j) noexcept {
+    constexpr std::size_t w = decltype(width)::value;
+    double acc[w] = {};
+    for (std::size_t r = 0; r < rows; ++r)
+      for (std::size_t q = 0; q < w; ++q) acc[q] += static_cast<double>(in.data[r * c + j + q]);
+    double dev[w] = {};
+    for (std::size_t q = 0; q < w; ++q) acc[q] *= inv_rows;  // now the mean
+    for (std::size_t r = 0; r < rows; ++r)
+      for (std::size_t q = 0; q < w; ++q) {
+        const double d = static_cast<double>(in.data[r * c + j + q]) - acc[q];
+        dev[q] += d * d;
+      }
+    for (std::size_t q = 0; q < w; ++q) {
+      sums[j + q] = acc[q];
+      devs[j + q] = dev[q];
     }
-  }
+  });
   const double m = cfg_.momentum;
   const double unbias = static_cast<double>(rows) / static_cast<double>(rows - 1);
   for (std::size_t j = 0; j < c; ++j) {
@@ -113,8 +145,11 @@ ConstTensorView BatchNorm::forward(ConstTensorView in, Mode mode) {
   const ConstRowMap inv_std(inv_std_.data(), static_cast<Eigen::Index>(c));
   const ConstRowMap gamma(gamma_.data(), static_cast<Eigen::Index>(c));
   const ConstRowMap beta(beta_.data(), static_cast<Eigen::Index>(c));
-  xh = (x.rowwise() - mean).rowwise() * inv_std;
-  y = (xh.rowwise() * gamma).rowwise() + beta;
+  detail::split_half(rows, rows * c, [&](std::size_t r0, std::size_t r1) noexcept {
+    const auto r = static_cast<Eigen::Index>(r0), len = static_cast<Eigen::Index>(r1 - r0);
+    xh.middleRows(r, len) = (x.middleRows(r, len).rowwise() - mean).rowwise() * inv_std;
+    y.middleRows(r, len) = (xh.middleRows(r, len).rowwise() * gamma).rowwise() + beta;
+  });
   return out_.view();
 }
 
@@ -122,15 +157,23 @@ ConstTensorView BatchNorm::backward(ConstTensorView dy) {
   const std::size_t rows = dy.dims.rows(), c = cfg_.channels;
   assert(dy.dims.c == c && rows == x_hat_.dims().rows());
   const float* xh = x_hat_.data();
-  for (std::size_t j = 0; j < c; ++j) sum_[j] = sq_[j] = 0.0;  // sum dY, sum dY * x_hat
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* d = dy.data + r * c;
-    const float* h = xh + r * c;
-    for (std::size_t j = 0; j < c; ++j) {
-      sum_[j] += static_cast<double>(d[j]);
-      sq_[j] += static_cast<double>(d[j]) * static_cast<double>(h[j]);
+  // sum dY and sum dY * x_hat per channel, over the rows in order; channels shared between threads.
+  double* sum = sum_.data();
+  double* sq = sq_.data();
+  split_channels(c, rows, [&](auto width, std::size_t j) noexcept {
+    constexpr std::size_t w = decltype(width)::value;
+    double s1[w] = {}, s2[w] = {};
+    for (std::size_t r = 0; r < rows; ++r)
+      for (std::size_t q = 0; q < w; ++q) {
+        const double d = static_cast<double>(dy.data[r * c + j + q]);
+        s1[q] += d;
+        s2[q] += d * static_cast<double>(xh[r * c + j + q]);
+      }
+    for (std::size_t q = 0; q < w; ++q) {
+      sum[j + q] = s1[q];
+      sq[j + q] = s2[q];
     }
-  }
+  });
   const double inv_rows = 1.0 / static_cast<double>(rows);
   for (std::size_t j = 0; j < c; ++j) {
     gamma_grad_[j] += static_cast<float>(sq_[j]);
@@ -140,15 +183,17 @@ ConstTensorView BatchNorm::backward(ConstTensorView dy) {
   }
   dx_.resize(dy.dims);
   float* dx = dx_.data();
-  for (std::size_t r = 0; r < rows; ++r) {
-    const float* d = dy.data + r * c;
-    const float* h = xh + r * c;
-    float* o = dx + r * c;
-    for (std::size_t j = 0; j < c; ++j) {
-      const double a = static_cast<double>(gamma_[j]) * static_cast<double>(inv_std_[j]);
-      o[j] = static_cast<float>(a * (static_cast<double>(d[j]) - sum_[j] - static_cast<double>(h[j]) * sq_[j]));
+  detail::split_half(rows, rows * c, [&](std::size_t r0, std::size_t r1) noexcept {
+    for (std::size_t r = r0; r < r1; ++r) {
+      const float* d = dy.data + r * c;
+      const float* h = xh + r * c;
+      float* o = dx + r * c;
+      for (std::size_t j = 0; j < c; ++j) {
+        const double a = static_cast<double>(gamma_[j]) * static_cast<double>(inv_std_[j]);
+        o[j] = static_cast<float>(a * (static_cast<double>(d[j]) - sum_[j] - static_cast<double>(h[j]) * sq_[j]));
+      }
     }
-  }
+  });
   return dx_.view();
 }
 

@@ -7,6 +7,7 @@
 
 #include "bias_gradient.hpp"
 #include "gemm.hpp"
+#include "parallel.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::model {
@@ -76,15 +77,17 @@ ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
     col_.resize({n * out_h_ * out_w_, 1, 1, fan_in_});
     float* col = col_.data();
     const std::size_t run = kw * cin;  // one kernel row of the input is contiguous in NHWC
-    for (std::size_t i = 0; i < n; ++i) {
-      const float* xi = in.example(i);  // [in_h][in_w][cin]
-      for (std::size_t y = 0; y < out_h_; ++y)
-        for (std::size_t x = 0; x < out_w_; ++x) {
-          float* row = col + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
-          for (std::size_t u = 0; u < kh; ++u)
-            std::memcpy(row + u * run, xi + ((y + u) * in_w_ + x) * cin, run * sizeof(float));
-        }
-    }
+    detail::split_half(n, col_.dims().numel(), [&](std::size_t i0, std::size_t i1) noexcept {
+      for (std::size_t i = i0; i < i1; ++i) {
+        const float* xi = in.example(i);  // [in_h][in_w][cin]
+        for (std::size_t y = 0; y < out_h_; ++y)
+          for (std::size_t x = 0; x < out_w_; ++x) {
+            float* row = col + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
+            for (std::size_t u = 0; u < kh; ++u)
+              std::memcpy(row + u * run, xi + ((y + u) * in_w_ + x) * cin, run * sizeof(float));
+          }
+      }
+    });
     a = col;
   }
   detail::gemm()(n * out_h_ * out_w_, cfg_.out_channels, fan_in_, a, fan_in_, packed_.data(), cfg_.out_channels,
@@ -102,8 +105,11 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   // dW = dY^T col in im2col order (one float GEMM), then permuted to PyTorch's (out, in, kh, kw).
   // The layers' GEMM kernel (gemm.hpp) on dY^T [out][rows] x col [rows][fan_in].
   dyt_.resize(rows * out);
-  MatrixMap(dyt_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(rows)) =
-      ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(out)).transpose();
+  detail::split_half(rows, rows * out, [&](std::size_t r0, std::size_t r1) noexcept {
+    const auto len = static_cast<Eigen::Index>(r1 - r0), r = static_cast<Eigen::Index>(r0);
+    MatrixMap(dyt_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(rows)).middleCols(r, len) =
+        ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(out)).middleRows(r, len).transpose();
+  });
   detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, col, fan_in_, nullptr, gwc_.data(), fan_in_);
   for (std::size_t pt = 0; pt < gw_.size(); ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);
   if (cfg_.weight_norm) {
@@ -124,20 +130,23 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   if (whole_input_) return dx_.view();
 
   // col2im: every im2col row adds its kernel rows back to the input positions they came from.
-  std::fill(dx_.data(), dx_.data() + dx_.dims().numel(), 0.0f);
-  const std::size_t run = kw * cin;
-  for (std::size_t i = 0; i < n; ++i) {
-    float* dxi = dx_.data() + i * in_h_ * in_w_ * cin;
-    for (std::size_t y = 0; y < out_h_; ++y)
-      for (std::size_t x = 0; x < out_w_; ++x) {
-        const float* row = dcol + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
-        for (std::size_t u = 0; u < kh; ++u) {
-          float* dst = dxi + ((y + u) * in_w_ + x) * cin;
-          const float* src = row + u * run;
-          for (std::size_t j = 0; j < run; ++j) dst[j] += src[j];
+  // Examples are independent, so they are shared between the threads (same sums, same order).
+  const std::size_t run = kw * cin, per_example = in_h_ * in_w_ * cin;
+  detail::split_half(n, rows * fan_in_, [&](std::size_t i0, std::size_t i1) noexcept {
+    std::fill(dx_.data() + i0 * per_example, dx_.data() + i1 * per_example, 0.0f);
+    for (std::size_t i = i0; i < i1; ++i) {
+      float* dxi = dx_.data() + i * per_example;
+      for (std::size_t y = 0; y < out_h_; ++y)
+        for (std::size_t x = 0; x < out_w_; ++x) {
+          const float* row = dcol + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
+          for (std::size_t u = 0; u < kh; ++u) {
+            float* dst = dxi + ((y + u) * in_w_ + x) * cin;
+            const float* src = row + u * run;
+            for (std::size_t j = 0; j < run; ++j) dst[j] += src[j];
+          }
         }
-      }
-  }
+    }
+  });
   return dx_.view();
 }
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "myoflow/runtime/error.hpp"
+#include "parallel.hpp"
 
 namespace myoflow::model {
 
@@ -12,6 +13,24 @@ Dropout::Dropout(const DropoutConfig& cfg) : cfg_(cfg), rng_(cfg.seed) { set_pro
 void Dropout::set_probability(float p) {
   if (!(p >= 0.0f && p <= 1.0f)) throw Error(Exit::usage, "dropout: p {} must be in [0, 1]", static_cast<double>(p));
   cfg_.p = p;
+}
+
+// y = x * mask, element-wise or one factor per (example, channel); examples shared between threads.
+void Dropout::apply_mask(const float* x, float* y, const Dims& dims) const noexcept {
+  const std::size_t c = dims.c, spatial = dims.h * dims.w, per_example = spatial * c;
+  const float* mask = mask_.data();
+  const bool channel_wise = cfg_.channel_wise;
+  detail::split_half(dims.n, dims.numel(), [&](std::size_t i0, std::size_t i1) noexcept {
+    if (!channel_wise) {
+      for (std::size_t i = i0 * per_example; i < i1 * per_example; ++i) y[i] = x[i] * mask[i];
+      return;
+    }
+    for (std::size_t i = i0; i < i1; ++i)
+      for (std::size_t s = 0; s < spatial; ++s) {
+        const std::size_t base = (i * spatial + s) * c;
+        for (std::size_t j = 0; j < c; ++j) y[base + j] = x[base + j] * mask[i * c + j];
+      }
+  });
 }
 
 ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
@@ -25,9 +44,7 @@ ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
   const auto threshold = static_cast<std::uint64_t>(std::ceil(static_cast<double>(cfg_.p) * 0x1.0p32));
   const float keep = cfg_.p >= 1.0f ? 0.0f : 1.0f / (1.0f - cfg_.p);
   const float factor[2] = {0.0f, keep};
-  const std::size_t c = in.dims.c;
-  const std::size_t spatial = in.dims.h * in.dims.w;
-  const std::size_t decisions = cfg_.channel_wise ? in.dims.n * c : in.dims.numel();
+  const std::size_t decisions = cfg_.channel_wise ? in.dims.n * in.dims.c : in.dims.numel();
   mask_.resize(decisions);
   std::size_t d = 0;
   for (; d + 2 <= decisions; d += 2) {
@@ -36,35 +53,15 @@ ConstTensorView Dropout::forward(ConstTensorView in, Mode mode) {
     mask_[d + 1] = factor[(draw & 0xffffffffu) >= threshold];
   }
   if (d < decisions) mask_[d] = factor[(rng_() >> 32) >= threshold];
-
   out_.resize(in.dims);
-  float* y = out_.data();
-  if (!cfg_.channel_wise) {
-    for (std::size_t i = 0; i < decisions; ++i) y[i] = in.data[i] * mask_[i];
-  } else {
-    for (std::size_t i = 0; i < in.dims.n; ++i)
-      for (std::size_t s = 0; s < spatial; ++s) {
-        const std::size_t base = (i * spatial + s) * c;
-        for (std::size_t j = 0; j < c; ++j) y[base + j] = in.data[base + j] * mask_[i * c + j];
-      }
-  }
+  apply_mask(in.data, out_.data(), in.dims);
   return out_.view();
 }
 
 ConstTensorView Dropout::backward(ConstTensorView dy) {
   if (mask_.empty()) return dy;
   dx_.resize(dy.dims);
-  float* dx = dx_.data();
-  const std::size_t c = dy.dims.c, spatial = dy.dims.h * dy.dims.w;
-  if (!cfg_.channel_wise) {
-    for (std::size_t i = 0; i < mask_.size(); ++i) dx[i] = dy.data[i] * mask_[i];
-  } else {
-    for (std::size_t i = 0; i < dy.dims.n; ++i)
-      for (std::size_t s = 0; s < spatial; ++s) {
-        const std::size_t base = (i * spatial + s) * c;
-        for (std::size_t j = 0; j < c; ++j) dx[base + j] = dy.data[base + j] * mask_[i * c + j];
-      }
-  }
+  apply_mask(dy.data, dx_.data(), dy.dims);
   return dx_.view();
 }
 

@@ -30,8 +30,9 @@ void gemm_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std:
 void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                  std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
 
-/// The product for this CPU: large ones split by rows over two threads (gemm.cpp, same bits
-/// whatever the split; MYOFLOW_THREADS=1 turns it off), the rest on the calling thread.
+/// The product for this CPU: large ones split by rows, or by columns when there are few rows,
+/// over two threads (gemm.cpp and parallel.hpp, same bits whatever the split; MYOFLOW_THREADS=1
+/// turns it off), the rest on the calling thread.
 GemmFn gemm() noexcept;
 /// The single-thread kernel for this CPU (MYOFLOW_GEMM=avx2|portable narrows the choice).
 GemmFn kernel() noexcept;

@@ -1,6 +1,7 @@
 #include "myoflow/model/leaky_relu.hpp"
 
 #include "myoflow/runtime/error.hpp"
+#include "parallel.hpp"
 
 namespace myoflow::model {
 
@@ -17,10 +18,12 @@ ConstTensorView LeakyRelu::forward(ConstTensorView in, Mode) {
   const float s = slope_;
   // Both sides computed, then selected: a branch here is mispredicted half the time, and GCC
   // vectorises only a select (a conditional multiply could trap, so it stays a branch).
-  for (std::size_t i = 0; i < n; ++i) {
-    const float v = x[i], sv = s * v;
-    y[i] = v > 0.0f ? v : sv;
-  }
+  detail::split_half(n, n, [&](std::size_t i0, std::size_t i1) noexcept {
+    for (std::size_t i = i0; i < i1; ++i) {
+      const float v = x[i], sv = s * v;
+      y[i] = v > 0.0f ? v : sv;
+    }
+  });
   return out_.view();
 }
 
@@ -31,10 +34,12 @@ ConstTensorView LeakyRelu::backward(ConstTensorView dy) {
   const float* d = dy.data;
   float* dx = dx_.data();
   const float s = slope_;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float g = d[i], sg = s * g;
-    dx[i] = y[i] > 0.0f ? g : sg;
-  }
+  detail::split_half(n, n, [&](std::size_t i0, std::size_t i1) noexcept {
+    for (std::size_t i = i0; i < i1; ++i) {
+      const float g = d[i], sg = s * g;
+      dx[i] = y[i] > 0.0f ? g : sg;
+    }
+  });
   return dx_.view();
 }
 

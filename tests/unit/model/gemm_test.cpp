@@ -49,20 +49,53 @@ TEST_CASE("the vector gemm kernels agree bit for bit and match the portable loop
   CHECK(std::string(gemm_name()) == (avx512 ? "avx512f" : "avx2-fma"));
 }
 
-TEST_CASE("a product split over two threads gives the same bits as one thread") {
+TEST_CASE("a long k run in blocks (the AVX-512 kernel) gives the bits of one unblocked chain") {
+  __builtin_cpu_init();
+  if (!(__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))) {
+    MESSAGE("no AVX-512F on this CPU: the blocked kernel does not run");
+    return;
+  }
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  // k blocks of 64 Ki floats of B: n 130 -> 504 rows per block, n 1030 -> 64; k past two blocks,
+  // not a multiple of the block, rows past one tile, with and without a bias.
+  struct Shape {
+    std::size_t m, n, k;
+  };
+  for (const Shape s : {Shape{13, 130, 1500}, Shape{7, 1030, 300}, Shape{16, 112, 2000}})
+    for (const bool with_bias : {false, true}) {
+      std::vector<float> a(s.m * s.k), b(s.k * s.n), bias(s.n), c2(s.m * s.n), c5(s.m * s.n);
+      for (auto* v : {&a, &b, &bias})
+        for (auto& x : *v) x = u(rng);
+      const float* bp = with_bias ? bias.data() : nullptr;
+      gemm_avx2(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bp, c2.data(), s.n);
+      gemm_avx512(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bp, c5.data(), s.n);
+      INFO("m ", s.m, " n ", s.n, " k ", s.k, " bias ", with_bias);
+      CHECK(c5 == c2);
+    }
+}
+
+TEST_CASE("a product split over two threads gives the same bits as one thread, by rows and by columns") {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  const std::size_t m = 301, n = 130, k = 501;  // above the split threshold (2^24 multiply-adds), odd sizes
-  std::vector<float> a(m * k), b(k * n), one(m * n), two(m * n);
-  for (auto* v : {&a, &b})
-    for (auto& x : *v) x = u(rng);
-  const int before = myoflow::model::threads();
-  myoflow::model::set_threads(1);
-  gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, one.data(), n);
-  myoflow::model::set_threads(2);
-  gemm()(m, n, k, a.data(), k, b.data(), n, nullptr, two.data(), n);
-  myoflow::model::set_threads(before);
-  CHECK(one == two);
+  // Above the split threshold (2^24 multiply-adds), odd sizes; 16 rows are split by columns (a
+  // conv layer's weight gradient), 301 by rows.
+  struct Shape {
+    std::size_t m, n, k;
+  };
+  for (const Shape s : {Shape{301, 130, 501}, Shape{16, 130, 8200}}) {
+    std::vector<float> a(s.m * s.k), b(s.k * s.n), bias(s.n), one(s.m * s.n), two(s.m * s.n);
+    for (auto* v : {&a, &b, &bias})
+      for (auto& x : *v) x = u(rng);
+    const int before = myoflow::model::threads();
+    myoflow::model::set_threads(1);
+    gemm()(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bias.data(), one.data(), s.n);
+    myoflow::model::set_threads(2);
+    gemm()(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bias.data(), two.data(), s.n);
+    myoflow::model::set_threads(before);
+    INFO("m ", s.m);
+    CHECK(one == two);
+  }
 }
 
 TEST_CASE("the product helper runs at the scheduling class and nice value of the thread whose half it takes") {

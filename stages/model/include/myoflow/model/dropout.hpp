@@ -48,6 +48,8 @@ class Dropout {
   const std::vector<float>& mask() const noexcept { return mask_; }
 
  private:
+  void apply_mask(const float* x, float* y, const Dims& dims) const noexcept;
+
   DropoutConfig cfg_;
   std::mt19937_64 rng_;
   std::vector<float> mask_;  // see above
