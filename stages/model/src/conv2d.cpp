@@ -83,8 +83,13 @@ ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
         for (std::size_t y = 0; y < out_h_; ++y)
           for (std::size_t x = 0; x < out_w_; ++x) {
             float* row = col + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
-            for (std::size_t u = 0; u < kh; ++u)
-              std::memcpy(row + u * run, xi + ((y + u) * in_w_ + x) * cin, run * sizeof(float));
+            for (std::size_t u = 0; u < kh; ++u) {
+              // A loop, not memcpy: the runs are 28-400 floats, and a call per run showed in
+              // profiles (CMakeLists.txt keeps GCC from turning the loop back into the call).
+              const float* src = xi + ((y + u) * in_w_ + x) * cin;
+              float* dst = row + u * run;
+              for (std::size_t j = 0; j < run; ++j) dst[j] = src[j];
+            }
           }
       }
     });

@@ -59,10 +59,10 @@ GemmFn kernel() noexcept { return k_avx512 ? &gemm_avx512 : k_avx2 ? &gemm_avx2 
 // Every element is still one kernel call's FMA chain, so the result does not depend on the split
 // or the thread count.
 //
-// 16 M multiply-adds. Below it, waking the helper (tens of µs on a VM, a dozen products per
-// training step) cost more than it saved: the TSD DNN's batch-128 products (~10 M multiply-adds)
-// ran 25 % slower split than whole; the ConvNet's (20-80 M) run 1.3x faster split.
-constexpr double k_split_macs = 1 << 24;
+// 8 M multiply-adds (about 40 us here). Below it, the hand-off cost more than it saved: at
+// 2^22 the TSD DNN's batch-64 step (products of ~5 M) ran 5 % slower, while the ConvNet's
+// batch-64 step gains from splitting its products of 8-16 M (myoflow-bench-adapt, issue 18 note).
+constexpr double k_split_macs = 1 << 23;
 
 struct Product {
   std::size_t m, n, k;

@@ -23,9 +23,9 @@ using RangeFn = void (*)(const void* ctx, std::size_t begin, std::size_t end) no
 /// helper to be had.
 bool split_on_helper(std::size_t n, std::size_t at, RangeFn fn, const void* ctx) noexcept;
 
-/// Waking the helper costs tens of µs on a VM: loops over fewer elements than this (about 50 µs
-/// of memory-bound work) run whole on the caller.
-inline constexpr std::size_t k_split_elements = std::size_t{1} << 17;
+/// Handing half a loop to the spinning helper costs about a µs, waking a sleeping one tens of µs
+/// on a VM: loops over fewer values than this (about 10 µs of memory-bound work) run whole here.
+inline constexpr std::size_t k_split_elements = std::size_t{1} << 15;
 
 /// f(begin, end) over [0, n): split at `at` when `elements` (the work, in values touched) is
 /// worth a helper, else whole here. f must not throw.

@@ -78,7 +78,7 @@ TEST_CASE("a long k run in blocks (the AVX-512 kernel) gives the bits of one unb
 TEST_CASE("a product split over two threads gives the same bits as one thread, by rows and by columns") {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  // Above the split threshold (2^24 multiply-adds), odd sizes; 16 rows are split by columns (a
+  // Above the split threshold (2^23 multiply-adds), odd sizes; 16 rows are split by columns (a
   // conv layer's weight gradient), 301 by rows.
   struct Shape {
     std::size_t m, n, k;
