@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <cstring>
 
 #include "bias_gradient.hpp"
 #include "gemm.hpp"
@@ -112,8 +111,8 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   dyt_.resize(rows * out);
   detail::split_half(rows, rows * out, [&](std::size_t r0, std::size_t r1) noexcept {
     const auto len = static_cast<Eigen::Index>(r1 - r0), r = static_cast<Eigen::Index>(r0);
-    MatrixMap(dyt_.data(), static_cast<Eigen::Index>(out), static_cast<Eigen::Index>(rows)).middleCols(r, len) =
-        ConstMatrixMap(dy.data, static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(out)).middleRows(r, len).transpose();
+    const auto o = static_cast<Eigen::Index>(out), all = static_cast<Eigen::Index>(rows);
+    MatrixMap(dyt_.data(), o, all).middleCols(r, len) = ConstMatrixMap(dy.data, all, o).middleRows(r, len).transpose();
   });
   detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, col, fan_in_, nullptr, gwc_.data(), fan_in_);
   for (std::size_t pt = 0; pt < gw_.size(); ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);

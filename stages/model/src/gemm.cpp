@@ -59,9 +59,9 @@ GemmFn kernel() noexcept { return k_avx512 ? &gemm_avx512 : k_avx2 ? &gemm_avx2 
 // Every element is still one kernel call's FMA chain, so the result does not depend on the split
 // or the thread count.
 //
-// 8 M multiply-adds (about 40 us here). Below it, the hand-off cost more than it saved: at
-// 2^22 the TSD DNN's batch-64 step (products of ~5 M) ran 5 % slower, while the ConvNet's
-// batch-64 step gains from splitting its products of 8-16 M (myoflow-bench-adapt, issue 18 note).
+// 8 M multiply-adds (about 40 us here). The TSD DNN's products (at most ~6 M at batch 128) stay
+// whole: splitting them at 2^22 gained nothing measurable. The ConvNet's batch-64 products
+// (8-16 M, SCADANN's step 3) gain from the split.
 constexpr double k_split_macs = 1 << 23;
 
 struct Product {
