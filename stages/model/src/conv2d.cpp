@@ -41,14 +41,21 @@ Conv2d::Conv2d(const Conv2dConfig& cfg, std::size_t in_h, std::size_t in_w) : cf
       for (std::size_t u = 0; u < kh; ++u)
         for (std::size_t t = 0; t < kw; ++t)
           to_col_[((o * cin + c) * kh + u) * kw + t] = static_cast<std::uint32_t>(o * fan_in_ + (u * kw + t) * cin + c);
+  // im2col runs a few examples at a time, so that a chunk's rows (and their gradient) stay in L2
+  // between being written and being read; at least one example per chunk.
+  const std::size_t per_example = out_h_ * out_w_ * fan_in_;
+  chunk_ = std::max<std::size_t>(1, k_chunk_floats / per_example);
+  if (!whole_input_)
+    for (std::size_t p = 0; p < 2; ++p) {
+      col_[p].assign(chunk_ * per_example, 0.0f);
+      dcol_[p].assign(chunk_ * per_example, 0.0f);
+    }
   reserve(1);
 }
 
 void Conv2d::reserve(std::size_t max_batch) {
   const std::size_t rows = max_batch * out_h_ * out_w_;
-  if (!whole_input_) col_.reserve(rows * fan_in_);
   out_.reserve(rows * cfg_.out_channels);
-  if (!whole_input_) dcol_.reserve(rows * fan_in_);
   dx_.reserve(max_batch * in_h_ * in_w_ * cfg_.in_channels);
   dyt_.reserve(rows * cfg_.out_channels);
 }
@@ -62,51 +69,78 @@ void Conv2d::prepare() {
   stale_ = false;
 }
 
+void Conv2d::im2col(ConstTensorView in, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
+                    float* col) const noexcept {
+  const std::size_t cin = cfg_.in_channels, kh = cfg_.kernel_h, run = cfg_.kernel_w * cin, width = j1 - j0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const float* xi = in.example(i);  // [in_h][in_w][cin]
+    for (std::size_t y = 0; y < out_h_; ++y)
+      for (std::size_t x = 0; x < out_w_; ++x) {
+        float* row = col + (((i - i0) * out_h_ + y) * out_w_ + x) * width;
+        for (std::size_t u = 0; u < kh; ++u) {
+          // Kernel row u is one contiguous run of the input in NHWC, columns [u*run, (u+1)*run).
+          const std::size_t lo = std::max(u * run, j0), hi = std::min((u + 1) * run, j1);
+          if (lo >= hi) continue;
+          // A loop, not memcpy: the runs are 28-400 floats, and a call per run showed in
+          // profiles (CMakeLists.txt keeps GCC from turning the loop back into the call).
+          const float* src = xi + ((y + u) * in_w_ + x) * cin + (lo - u * run);
+          float* dst = row + (lo - j0);
+          for (std::size_t j = 0; j < hi - lo; ++j) dst[j] = src[j];
+        }
+      }
+  }
+}
+
+void Conv2d::col2im(const float* dcol, std::size_t i0, std::size_t i1) noexcept {
+  const std::size_t cin = cfg_.in_channels, kh = cfg_.kernel_h, run = cfg_.kernel_w * cin;
+  const std::size_t per_example = in_h_ * in_w_ * cin;
+  std::fill(dx_.data() + i0 * per_example, dx_.data() + i1 * per_example, 0.0f);
+  for (std::size_t i = i0; i < i1; ++i) {
+    float* dxi = dx_.data() + i * per_example;
+    for (std::size_t y = 0; y < out_h_; ++y)
+      for (std::size_t x = 0; x < out_w_; ++x) {
+        const float* row = dcol + (((i - i0) * out_h_ + y) * out_w_ + x) * fan_in_;
+        for (std::size_t u = 0; u < kh; ++u) {
+          float* dst = dxi + ((y + u) * in_w_ + x) * cin;
+          const float* src = row + u * run;
+          for (std::size_t j = 0; j < run; ++j) dst[j] += src[j];
+        }
+      }
+  }
+}
+
 ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
   assert(in.dims == input_dims(in.dims.n));
   if (mode == Mode::train || stale_) prepare();
-  const std::size_t n = in.dims.n;
-  const std::size_t cin = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
+  const std::size_t n = in.dims.n, out = cfg_.out_channels;
   out_.resize(output_dims(n));
-
-  const float* a = in.data;  // im2col matrix [n*oh*ow][fan_in]
-  if (whole_input_) {
-    col_.resize({0, 1, 1, fan_in_});
-  } else {
-    col_.resize({n * out_h_ * out_w_, 1, 1, fan_in_});
-    float* col = col_.data();
-    const std::size_t run = kw * cin;  // one kernel row of the input is contiguous in NHWC
-    detail::split_half(n, col_.dims().numel(), [&](std::size_t i0, std::size_t i1) noexcept {
-      for (std::size_t i = i0; i < i1; ++i) {
-        const float* xi = in.example(i);  // [in_h][in_w][cin]
-        for (std::size_t y = 0; y < out_h_; ++y)
-          for (std::size_t x = 0; x < out_w_; ++x) {
-            float* row = col + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
-            for (std::size_t u = 0; u < kh; ++u) {
-              // A loop, not memcpy: the runs are 28-400 floats, and a call per run showed in
-              // profiles (CMakeLists.txt keeps GCC from turning the loop back into the call).
-              const float* src = xi + ((y + u) * in_w_ + x) * cin;
-              float* dst = row + u * run;
-              for (std::size_t j = 0; j < run; ++j) dst[j] = src[j];
-            }
-          }
-      }
-    });
-    a = col;
+  const float* bias = cfg_.bias ? bias_.data() : nullptr;
+  if (whole_input_) {  // the input is the im2col matrix
+    detail::gemm()(n, out, fan_in_, in.data, fan_in_, packed_.data(), out, bias, out_.data(), out);
+    return out_.view();
   }
-  detail::gemm()(n * out_h_ * out_w_, cfg_.out_channels, fan_in_, a, fan_in_, packed_.data(), cfg_.out_channels,
-                 cfg_.bias ? bias_.data() : nullptr, out_.data(), cfg_.out_channels);
+  // Chunk by chunk: im2col, then its rows' product. Output rows are independent, so the chunks
+  // are shared between the threads (each with its own im2col buffer) and no value changes.
+  const std::size_t per = out_h_ * out_w_, chunks = (n + chunk_ - 1) / chunk_;
+  detail::split_half(chunks, n * per * fan_in_, [&](std::size_t c0, std::size_t c1) noexcept {
+    float* col = col_[c0 == 0 ? 0 : 1].data();
+    for (std::size_t ch = c0; ch < c1; ++ch) {
+      const std::size_t i0 = ch * chunk_, i1 = std::min(n, i0 + chunk_);
+      im2col(in, i0, i1, 0, fan_in_, col);
+      detail::kernel()((i1 - i0) * per, out, fan_in_, col, fan_in_, packed_.data(), out, bias,
+                       out_.data() + i0 * per * out, out);
+    }
+  });
   return out_.view();
 }
 
 ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
   const std::size_t n = in.dims.n;
   assert(in.dims == input_dims(n) && dy.dims == output_dims(n));
-  const std::size_t out = cfg_.out_channels, cin = cfg_.in_channels, kh = cfg_.kernel_h, kw = cfg_.kernel_w;
+  const std::size_t out = cfg_.out_channels;
   const std::size_t rows = n * out_h_ * out_w_;
-  const float* col = whole_input_ ? in.data : col_.data();
 
-  // dW = dY^T col in im2col order (one float GEMM), then permuted to PyTorch's (out, in, kh, kw).
+  // dW = dY^T col in im2col order (float GEMMs), then permuted to PyTorch's (out, in, kh, kw).
   // The layers' GEMM kernel (gemm.hpp) on dY^T [out][rows] x col [rows][fan_in].
   dyt_.resize(rows * out);
   detail::split_half(rows, rows * out, [&](std::size_t r0, std::size_t r1) noexcept {
@@ -114,7 +148,38 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
     const auto o = static_cast<Eigen::Index>(out), all = static_cast<Eigen::Index>(rows);
     MatrixMap(dyt_.data(), o, all).middleCols(r, len) = ConstMatrixMap(dy.data, all, o).middleRows(r, len).transpose();
   });
-  detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, col, fan_in_, nullptr, gwc_.data(), fan_in_);
+  dx_.resize(in.dims);
+  if (whole_input_) {
+    detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, in.data, fan_in_, nullptr, gwc_.data(), fan_in_);
+    detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dx_.data(), fan_in_);
+  } else {
+    // Two parts, one per thread (or both in turn on one): part p computes dW's columns
+    // [jsplit*p, ...) over every chunk, each chain going on from where the previous chunk left it
+    // (gemm.hpp, _acc), so each element is the single chain over all rows in order; and dX =
+    // col2im(dY W) for its half of the chunks, whose examples are independent.
+    const std::size_t per = out_h_ * out_w_, chunks = (n + chunk_ - 1) / chunk_;
+    const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16), dsplit = chunks / 2;
+    detail::split(2, 1, rows * fan_in_, [&](std::size_t p0, std::size_t p1) noexcept {
+      for (std::size_t p = p0; p < p1; ++p) {
+        const std::size_t j0 = p == 0 ? 0 : jsplit, j1 = p == 0 ? jsplit : fan_in_;
+        const std::size_t d0 = p == 0 ? 0 : dsplit, d1 = p == 0 ? dsplit : chunks;
+        float* col = col_[p].data();
+        float* dcol = dcol_[p].data();
+        for (std::size_t ch = 0; ch < chunks; ++ch) {
+          const std::size_t i0 = ch * chunk_, i1 = std::min(n, i0 + chunk_), r0 = i0 * per, len = (i1 - i0) * per;
+          if (j1 > j0) {
+            im2col(in, i0, i1, j0, j1, col);
+            (ch == 0 ? detail::kernel() : detail::kernel_acc())(out, j1 - j0, len, dyt_.data() + r0, rows, col,
+                                                                 j1 - j0, nullptr, gwc_.data() + j0, fan_in_);
+          }
+          if (ch >= d0 && ch < d1) {
+            detail::kernel()(len, fan_in_, out, dy.data + r0 * out, out, wcol_.data(), fan_in_, nullptr, dcol, fan_in_);
+            col2im(dcol, i0, i1);
+          }
+        }
+      }
+    });
+  }
   for (std::size_t pt = 0; pt < gw_.size(); ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);
   if (cfg_.weight_norm) {
     wn_.backward(gw_.data());
@@ -122,35 +187,6 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
   if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, out, bsum_, bias_grad_.data());
-
-  // dcol = dY W (im2col order); with a whole-input kernel it already is dX.
-  dx_.resize(in.dims);
-  float* dcol = dx_.data();
-  if (!whole_input_) {
-    dcol_.resize({rows, 1, 1, fan_in_});
-    dcol = dcol_.data();
-  }
-  detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dcol, fan_in_);
-  if (whole_input_) return dx_.view();
-
-  // col2im: every im2col row adds its kernel rows back to the input positions they came from.
-  // Examples are independent, so they are shared between the threads (same sums, same order).
-  const std::size_t run = kw * cin, per_example = in_h_ * in_w_ * cin;
-  detail::split_half(n, rows * fan_in_, [&](std::size_t i0, std::size_t i1) noexcept {
-    std::fill(dx_.data() + i0 * per_example, dx_.data() + i1 * per_example, 0.0f);
-    for (std::size_t i = i0; i < i1; ++i) {
-      float* dxi = dx_.data() + i * per_example;
-      for (std::size_t y = 0; y < out_h_; ++y)
-        for (std::size_t x = 0; x < out_w_; ++x) {
-          const float* row = dcol + ((i * out_h_ + y) * out_w_ + x) * fan_in_;
-          for (std::size_t u = 0; u < kh; ++u) {
-            float* dst = dxi + ((y + u) * in_w_ + x) * cin;
-            const float* src = row + u * run;
-            for (std::size_t j = 0; j < run; ++j) dst[j] += src[j];
-          }
-        }
-    }
-  });
   return dx_.view();
 }
 

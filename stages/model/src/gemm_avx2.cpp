@@ -7,7 +7,7 @@
 // (row, lane); per k: 2 loads of B, 6 broadcasts of A, 12 FMAs. Fewer rows (row tails, and the
 // batch-1 case: a GEMV) take wider tiles, up to 64 columns for one row, so that enough
 // independent FMA chains hide the FMA latency; k is never split, which keeps every element's
-// summation order (gemm.hpp). Column tails use masked loads and stores (lanes past n are
+// summation order (gemm.hpp). gemm_avx2_acc goes on with the chains from the values in C. Column tails use masked loads and stores (lanes past n are
 // neither read nor written).
 
 #include <immintrin.h>
@@ -26,15 +26,22 @@ inline __m256i lanes(std::size_t r) noexcept {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(k_mask_table + 8 - r));
 }
 
-// One MR x (8*NV) tile of C. MASK: the last vector holds fewer than 8 valid columns.
-template <int MR, int NV, bool MASK>
+// One MR x (8*NV) tile of C. MASK: the last vector holds fewer than 8 valid columns. ACC: the
+// chains go on from the values in C (gemm_avx2_acc) instead of starting at 0.
+template <int MR, int NV, bool MASK, bool ACC>
 inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                  const float* bias, float* c, std::size_t ldc, __m256i mask) noexcept {
   __m256 acc[MR][NV];
 #pragma GCC unroll 8
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
-    for (int v = 0; v < NV; ++v) acc[r][v] = _mm256_setzero_ps();
+    for (int v = 0; v < NV; ++v) {
+      const float* cr = c + static_cast<std::size_t>(r) * ldc + 8 * v;
+      if constexpr (ACC)
+        acc[r][v] = (MASK && v == NV - 1) ? _mm256_maskload_ps(cr, mask) : _mm256_loadu_ps(cr);
+      else
+        acc[r][v] = _mm256_setzero_ps();
+    }
 
   for (std::size_t p = 0; p < kdim; ++p) {
     const float* bp = b + p * ldb;
@@ -76,7 +83,7 @@ inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float*
 template <int MR>
 constexpr int wide_vectors = MR >= 5 ? 2 : MR >= 3 ? 3 : MR == 2 ? 4 : 8;
 
-template <int MR>
+template <int MR, bool ACC>
 void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                const float* bias, float* c, std::size_t ldc) noexcept {
   const __m256i none = _mm256_setzero_si256();
@@ -85,35 +92,46 @@ void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, co
   std::size_t j = 0;
   if constexpr (nvw > 2)
     for (; j + wcols <= n; j += wcols)
-      tile<MR, nvw, false>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+      tile<MR, nvw, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   for (; j + 16 <= n; j += 16)
-    tile<MR, 2, false>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+    tile<MR, 2, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   const std::size_t rest = n - j;
   const float* bj = bias == nullptr ? nullptr : bias + j;
   if (rest > 8)
-    tile<MR, 2, true>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 8));
+    tile<MR, 2, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 8));
   else if (rest == 8)
-    tile<MR, 1, false>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
+    tile<MR, 1, false, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
   else if (rest > 0)
-    tile<MR, 1, true>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
+    tile<MR, 1, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
+}
+
+template <bool ACC>
+void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+          std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  std::size_t i = 0;
+  for (; i + 6 <= m; i += 6) row_block<6, ACC>(n, k, a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
+  const float* ai = a + i * lda;
+  float* ci = c + i * ldc;
+  switch (m - i) {
+    case 5: row_block<5, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 4: row_block<4, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 3: row_block<3, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 2: row_block<2, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 1: row_block<1, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    default: break;
+  }
 }
 
 }  // namespace
 
 void gemm_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  std::size_t i = 0;
-  for (; i + 6 <= m; i += 6) row_block<6>(n, k, a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
-  const float* ai = a + i * lda;
-  float* ci = c + i * ldc;
-  switch (m - i) {
-    case 5: row_block<5>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 4: row_block<4>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 3: row_block<3>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 2: row_block<2>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 1: row_block<1>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    default: break;
-  }
+  rows<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+}
+
+void gemm_avx2_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                   std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  rows<true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 }  // namespace myoflow::model::detail

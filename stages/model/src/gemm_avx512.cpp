@@ -128,22 +128,37 @@ void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size
 // the block of B is read from cache by every 6-row tile instead of from memory. Each chain goes
 // on from the value it left in C (a float, as in the register), and the bias is added after the
 // last block: every element is the same FMA chain as unblocked, bit for bit.
-void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-               std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+namespace {
+void blocked(bool acc, std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+             std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   constexpr std::size_t b_block_floats = 64 * 1024;  // 256 KiB of B per k block: within L2
   const std::size_t kc = n == 0 || b_block_floats / n < 64 ? 64 : b_block_floats / n;
   if (m <= 6 || k <= 2 * kc) {
-    rows<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+    if (acc)
+      rows<true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+    else
+      rows<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
     return;
   }
   for (std::size_t k0 = 0; k0 < k; k0 += kc) {
     const std::size_t len = k - k0 < kc ? k - k0 : kc;
     const float* bias_last = k0 + len == k ? bias : nullptr;
-    if (k0 == 0)
-      rows<false>(m, n, len, a, lda, b, ldb, nullptr, c, ldc);
+    if (k0 == 0 && !acc)
+      rows<false>(m, n, len, a, lda, b, ldb, bias_last, c, ldc);
     else
       rows<true>(m, n, len, a + k0, lda, b + k0 * ldb, ldb, bias_last, c, ldc);
   }
+}
+}  // namespace
+
+void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+               std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  blocked(false, m, n, k, a, lda, b, ldb, bias, c, ldc);
+}
+
+void gemm_avx512_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                     std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  blocked(true, m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 }  // namespace myoflow::model::detail

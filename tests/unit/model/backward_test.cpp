@@ -158,6 +158,18 @@ TEST_CASE("conv2d backward with col2im and with a whole-input kernel matches fin
   }
 }
 
+TEST_CASE("conv2d backward over several im2col chunks and both threads' parts matches finite differences within 1e-2") {
+  // One example's im2col rows are 10 * 14 * 336 floats, more than a 256 KiB chunk: every example
+  // is its own chunk, so dW's chains go on over five chunks and dX is shared between two parts.
+  std::mt19937_64 rng(13);
+  Conv2d conv({16, 8, 3, 7, true, true}, 12, 20);
+  conv.initialise(rng);
+  std::vector<float> x = random_vector(5 * 12 * 20 * 16, rng);
+  check_layer("conv2d in chunks", conv, x, conv.input_dims(5),
+              [&](ConstTensorView in) { return conv.forward(in, Mode::train); },
+              [&](ConstTensorView in, ConstTensorView dy) { return conv.backward(in, dy); }, rng);
+}
+
 TEST_CASE("batch norm backward in train mode, 1-d and 2-d, matches finite differences within 1e-2") {
   std::mt19937_64 rng(13);
   for (const Dims d : {Dims{6, 1, 1, 3}, Dims{2, 2, 3, 3}}) {

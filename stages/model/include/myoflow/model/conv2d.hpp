@@ -9,17 +9,21 @@
 // "weight" (out, in, kh, kw), or "weight_g" (out, 1, 1, 1) + "weight_v" (out, in, kh, kw) with
 // weight norm, and "bias" (out).
 //
-// How: im2col then one GEMM, C[n*oh*ow][out] = col[n*oh*ow][kh*kw*in] * W^T, with the im2col
-// index (u*kw + t)*in + c, and W^T packed once per weight change. When the kernel covers the
-// whole input (a 1x1 output) the input already is the im2col matrix and is used as it is.
+// How: im2col then GEMM, C[n*oh*ow][out] = col[n*oh*ow][kh*kw*in] * W^T, with the im2col
+// index (u*kw + t)*in + c, and W^T packed once per weight change. im2col is done a few examples
+// at a time (about 256 KiB of rows), so that its rows are read from L2 rather than memory; the
+// chunks are shared between the training threads (threads.hpp). When the kernel covers the whole
+// input (a 1x1 output) the input already is the im2col matrix and is used as it is.
 //
-// Backward: col() is the im2col matrix of the last forward; backward(X, dY) adds dW = dY^T col
-// (gemm.hpp's kernel, then weight_norm.hpp's rule in double under weight norm) and db = sum of dY to the
-// gradient buffers, and returns dX = col2im(dY W) (W the effective weight of the last forward).
+// Backward: backward(X, dY) adds dW = dY^T col (im2col again, chunk by chunk, each element's FMA
+// chain going on over the chunks in order: the bits of one product over all rows; then
+// weight_norm.hpp's rule in double under weight norm) and db = sum of dY to the gradient
+// buffers, and returns dX = col2im(dY W) (W the effective weight of the last forward).
 //
 // Allocation: forward() allocates only for a batch larger than any reserved or seen before.
 // Not thread-safe; one instance per thread.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <random>
@@ -69,12 +73,17 @@ class Conv2d {
   void collect(const std::string& prefix, std::vector<TensorRef>& out);
   /// Effective weight (out, in, kh, kw), PyTorch layout, from the current parameters.
   const std::vector<float>& effective_weight();
-  /// im2col matrix of the last forward, [n*oh*ow][kh*kw*in]; empty when the input was used directly.
-  ConstTensorView col() const noexcept { return col_.view(); }
   std::size_t parameter_count() const noexcept;
 
  private:
+  static constexpr std::size_t k_chunk_floats = 64 * 1024;  // im2col rows per chunk: 256 KiB
+
   void prepare();
+  /// im2col of examples [i0, i1), columns [j0, j1) only, into col (rows of j1 - j0 floats).
+  void im2col(ConstTensorView in, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
+              float* col) const noexcept;
+  /// dX of examples [i0, i1) from their im2col gradient rows (fan_in wide).
+  void col2im(const float* dcol, std::size_t i0, std::size_t i1) noexcept;
 
   Conv2dConfig cfg_;
   std::size_t in_h_, in_w_, out_h_, out_w_;
@@ -84,7 +93,9 @@ class Conv2d {
   std::vector<float> weight_;  // (out, in, kh, kw): the parameter, or the effective weight under weight norm
   std::vector<float> bias_;    // (out)
   std::vector<float> packed_;  // [u][t][c][o] = weight_[o][c][u][t]: W^T in im2col order, [fan_in][out]
-  Tensor col_;                 // [n*oh*ow][fan_in] as rows x c
+  std::size_t chunk_ = 1;      // examples per im2col chunk
+  std::array<std::vector<float>, 2> col_;   // one im2col chunk per thread
+  std::array<std::vector<float>, 2> dcol_;  // its gradient rows
   Tensor out_;                 // NHWC (n, oh, ow, out)
   std::vector<float> weight_grad_;  // (out, in, kh, kw) without weight norm
   std::vector<float> bias_grad_;    // (out)
@@ -94,7 +105,6 @@ class Conv2d {
   std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order (prepare())
   std::vector<std::uint32_t> to_col_;  // PyTorch index (o, c, u, t) -> its place in wcol_
   std::vector<double> bsum_;        // (out) backward scratch: dL/d bias of this batch
-  Tensor dcol_;                     // [n*oh*ow][fan_in]
   Tensor dx_;                       // NHWC input dims
   bool stale_ = true;          // packed_/weight_ must be recomputed from the parameters
 };
