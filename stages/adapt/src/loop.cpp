@@ -137,6 +137,9 @@ FitResult run_epochs(model::Network& net, model::Adam& adam, const FitConfig& cf
 
 model::Adam make_adam(model::Network& net, const FitConfig& cfg, std::size_t batch) {
   net.reserve(std::max<std::size_t>(batch, 512));
+  // Every training loop reads only the parameter gradients (VAT asks for its input gradients
+  // through input_gradient_only, which computes them anyway): skip the first layer's.
+  net.set_input_gradient(false);
   model::AdamConfig a;
   a.lr = cfg.lr > 0 ? cfg.lr : default_lr(net.architecture());
   model::Adam adam(net, a);

@@ -90,7 +90,8 @@ struct Epoch {
 FitResult run_epochs(model::Network& net, model::Adam& adam, const FitConfig& cfg, const std::string& phase,
                      const Epoch& epoch);
 
-/// Adam with cfg.lr, or the architecture's reference rate when it is 0; buffers for `batch`.
+/// Adam with cfg.lr, or the architecture's reference rate when it is 0; buffers for `batch`;
+/// the network's input gradient switched off (network.hpp), since training reads none.
 model::Adam make_adam(model::Network& net, const FitConfig& cfg, std::size_t batch);
 
 /// Eval-mode mean entropy of the softmax over a set of windows (DIRT-T's stopping metric).

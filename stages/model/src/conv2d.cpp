@@ -134,7 +134,7 @@ ConstTensorView Conv2d::forward(ConstTensorView in, Mode mode) {
   return out_.view();
 }
 
-ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
+ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool input_gradient) {
   const std::size_t n = in.dims.n;
   assert(in.dims == input_dims(n) && dy.dims == output_dims(n));
   const std::size_t out = cfg_.out_channels;
@@ -148,21 +148,23 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
     const auto o = static_cast<Eigen::Index>(out), all = static_cast<Eigen::Index>(rows);
     MatrixMap(dyt_.data(), o, all).middleCols(r, len) = ConstMatrixMap(dy.data, all, o).middleRows(r, len).transpose();
   });
-  dx_.resize(in.dims);
+  if (input_gradient) dx_.resize(in.dims);
   if (whole_input_) {
     detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, in.data, fan_in_, nullptr, gwc_.data(), fan_in_);
-    detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dx_.data(), fan_in_);
+    if (input_gradient)
+      detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dx_.data(), fan_in_);
   } else {
     // Two parts, one per thread (or both in turn on one): part p computes dW's columns
     // [jsplit*p, ...) over every chunk, each chain going on from where the previous chunk left it
     // (gemm.hpp, _acc), so each element is the single chain over all rows in order; and dX =
     // col2im(dY W) for its half of the chunks, whose examples are independent.
     const std::size_t per = out_h_ * out_w_, chunks = (n + chunk_ - 1) / chunk_;
-    const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16), dsplit = chunks / 2;
+    const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16);
+    const std::size_t dsplit = input_gradient ? chunks / 2 : 0, dend = input_gradient ? chunks : 0;
     detail::split(2, 1, rows * fan_in_, [&](std::size_t p0, std::size_t p1) noexcept {
       for (std::size_t p = p0; p < p1; ++p) {
         const std::size_t j0 = p == 0 ? 0 : jsplit, j1 = p == 0 ? jsplit : fan_in_;
-        const std::size_t d0 = p == 0 ? 0 : dsplit, d1 = p == 0 ? dsplit : chunks;
+        const std::size_t d0 = p == 0 ? 0 : dsplit, d1 = p == 0 ? dsplit : dend;
         float* col = col_[p].data();
         float* dcol = dcol_[p].data();
         for (std::size_t ch = 0; ch < chunks; ++ch) {
@@ -187,7 +189,7 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy) {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
   if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, out, bsum_, bias_grad_.data());
-  return dx_.view();
+  return input_gradient ? dx_.view() : ConstTensorView{};
 }
 
 void Conv2d::initialise(std::mt19937_64& rng) {

@@ -143,8 +143,9 @@ void SpectrogramConvNet::backprop(ConstTensorView features, ConstTensorView d_ge
     d = b.drop.backward(d);
     d = b.act.backward(d);
     d = b.bn.backward(d);
-    d = b.conv.backward(b.input, d);
+    d = b.conv.backward(b.input, d, k > 0 || d_input != nullptr);
   }
+  if (d_input == nullptr) return;
   // NHWC (B, H, W, C) -> NCHW (B, C, H, W).
   const std::size_t c = cfg_.in_channels, hw = cfg_.in_height * cfg_.in_width;
   for (std::size_t i = 0; i < d.dims.n; ++i) {

@@ -48,7 +48,7 @@ ConstTensorView Linear::forward(ConstTensorView in, Mode mode) {
   return out_.view();
 }
 
-ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
+ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy, bool input_gradient) {
   assert(in.dims.c == cfg_.in_features && dy.dims.c == cfg_.out_features && in.dims.rows() == dy.dims.rows());
   const std::size_t rows = in.dims.rows(), nin = cfg_.in_features, nout = cfg_.out_features;
   // dW = dY^T X and dX = dY W on gemm.hpp's kernel; dW widened to double for weight norm.
@@ -63,6 +63,7 @@ ConstTensorView Linear::backward(ConstTensorView in, ConstTensorView dy) {
     for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
   }
   if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, nout, bsum_, bias_grad_.data());
+  if (!input_gradient) return {};
   dx_.resize(in.dims);
   detail::gemm()(rows, nin, nout, dy.data, nout, weight_.data(), nin, nullptr, dx_.data(), nin);
   return dx_.view();

@@ -105,12 +105,18 @@ double Network::backward(std::span<const int> gesture_labels, std::span<const in
     loss += domain_weight * cross_entropy_backward(outputs_.domain_logits, domain_labels, domain_weight, d_domain_.view());
   else
     std::fill(d_domain_.data(), d_domain_.data() + d_domain_.dims().numel(), 0.0f);
-  dinput_.resize({batch, 1, 1, input_numel_});  // input_size() would build a Shape (allocate)
-  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), dinput_.data());
+  // {batch, 1, 1, input_numel_}: input_size() would build a Shape (allocate).
+  dinput_.resize({input_gradient_ ? batch : 0, 1, 1, input_numel_});
+  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), input_gradient_ ? dinput_.data() : nullptr);
   return loss;
 }
 
 void Network::backward_logits(std::span<const float> d_gesture, std::span<const float> d_domain) {
+  backward_from_logits(d_gesture, d_domain, input_gradient_);
+}
+
+void Network::backward_from_logits(std::span<const float> d_gesture, std::span<const float> d_domain,
+                                   bool input_gradient) {
   const std::size_t batch = outputs_.gesture_logits.dims.n;
   if (last_mode_ != Mode::train || batch == 0)
     throw Error(Exit::usage, "{}: backward needs a train-mode forward first", architecture());
@@ -125,8 +131,8 @@ void Network::backward_logits(std::span<const float> d_gesture, std::span<const 
     std::fill(d_domain_.data(), d_domain_.data() + d_domain_.dims().numel(), 0.0f);
   else
     std::copy(d_domain.begin(), d_domain.end(), d_domain_.data());
-  dinput_.resize({batch, 1, 1, input_numel_});
-  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), dinput_.data());
+  dinput_.resize({input_gradient ? batch : 0, 1, 1, input_numel_});
+  backprop(outputs_.features, d_gesture_.view(), d_domain_.view(), input_gradient ? dinput_.data() : nullptr);
 }
 
 void Network::input_gradient_only(std::span<const float> d_gesture, std::span<const float> d_domain) {
@@ -144,7 +150,7 @@ void Network::input_gradient_only(std::span<const float> d_gesture, std::span<co
   }
   float* at = grad_stash_.data();
   for (const auto& g : grad_views_) at = std::copy(g.begin(), g.end(), at);
-  backward_logits(d_gesture, d_domain);
+  backward_from_logits(d_gesture, d_domain, true);
   at = grad_stash_.data();
   for (const auto& g : grad_views_) {
     std::copy(at, at + g.size(), g.begin());

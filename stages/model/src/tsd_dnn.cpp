@@ -128,9 +128,9 @@ void TsdDnn::backprop(ConstTensorView features, ConstTensorView d_gesture, Const
     d = b.drop.backward(d);
     d = b.act.backward(d);
     d = b.bn.backward(d);
-    d = b.fc.backward(b.input, d);
+    d = b.fc.backward(b.input, d, k > 0 || d_input != nullptr);
   }
-  std::copy(d.data, d.data + d.dims.numel(), d_input);
+  if (d_input != nullptr) std::copy(d.data, d.data + d.dims.numel(), d_input);
 }
 
 void TsdDnn::layers_changed() noexcept {

@@ -313,6 +313,47 @@ TEST_CASE("backward of tiny networks matches finite differences within 1e-2 with
   }
 }
 
+TEST_CASE("with the input gradient off, backward gives the same parameter gradients and no input gradient") {
+  std::vector<std::unique_ptr<Network>> nets;
+  // No dropout: each train forward would draw new masks. (Train-mode batch norm uses the batch's
+  // statistics, so the running statistics that each forward moves do not enter the gradients.)
+  nets.push_back(std::make_unique<TsdDnn>(TsdDnnConfig{.dropout = 0.0f, .seed = 3}));
+  nets.push_back(std::make_unique<SpectrogramConvNet>(ConvNetConfig{.dropout = 0.0f, .seed = 3}));
+  std::mt19937_64 rng(14);
+  for (auto& net : nets) {
+    CAPTURE(net->architecture());
+    const std::size_t batch = 9;
+    const std::vector<float> x = random_vector(batch * net->input_size(), rng);
+    std::vector<int> yg(batch), yd(batch);
+    for (std::size_t i = 0; i < batch; ++i) {
+      yg[i] = static_cast<int>(i % net->n_classes());
+      yd[i] = static_cast<int>(i % 2);
+    }
+    const auto gradients = [&](bool input_gradient) {
+      net->set_input_gradient(input_gradient);
+      net->zero_grad();
+      net->forward(x.data(), batch, Mode::train);
+      net->backward(yg, yd, 0.3);
+      std::vector<float> all;
+      for (const auto& key : net->parameter_names()) {
+        const std::span<float> g = net->gradient(key);
+        all.insert(all.end(), g.begin(), g.end());
+      }
+      return all;
+    };
+    const std::vector<float> with = gradients(true);
+    CHECK(net->input_gradient().dims.numel() == x.size());
+    CHECK(gradients(false) == with);
+    CHECK(net->input_gradient().dims.numel() == 0);
+    CHECK_FALSE(net->input_gradient_enabled());
+    // input_gradient_only is what VAT calls: it computes the input gradient whatever the switch.
+    net->forward(x.data(), batch, Mode::train);
+    const std::vector<float> dg(batch * net->n_classes(), 0.1f);
+    net->input_gradient_only(dg, {});
+    CHECK(net->input_gradient().dims.numel() == x.size());
+  }
+}
+
 TEST_CASE("backward refuses an eval-mode forward and labels out of range, zero_grad clears") {
   TsdDnn net(TsdDnnConfig{3, 6, {5}, 0.0f, 0.1f, 1e-3, 0.99, 1.0f, 1});
   const std::vector<float> x(4 * 6, 0.5f);

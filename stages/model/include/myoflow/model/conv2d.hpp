@@ -62,8 +62,9 @@ class Conv2d {
   ConstTensorView forward(ConstTensorView in, Mode mode);
 
   /// in: this layer's input of the last forward, dy: dL/d output (output_dims(n)). Adds to the
-  /// parameter gradients and returns dL/d input (input_dims(n)), valid until the next backward.
-  ConstTensorView backward(ConstTensorView in, ConstTensorView dy);
+  /// parameter gradients and returns dL/d input (input_dims(n)), valid until the next backward
+  /// (an empty view, not computed, when input_gradient is false).
+  ConstTensorView backward(ConstTensorView in, ConstTensorView dy, bool input_gradient = true);
 
   /// Call after writing parameters through their TensorRefs.
   void parameters_changed() noexcept { stale_ = true; }

@@ -47,8 +47,9 @@ class Linear {
   ConstTensorView forward(ConstTensorView in, Mode mode);
 
   /// in: this layer's input of the last forward, dy: dL/d output (same rows). Adds to the
-  /// parameter gradients and returns dL/d input, valid until the next backward.
-  ConstTensorView backward(ConstTensorView in, ConstTensorView dy);
+  /// parameter gradients and returns dL/d input, valid until the next backward (an empty view,
+  /// not computed, when input_gradient is false).
+  ConstTensorView backward(ConstTensorView in, ConstTensorView dy, bool input_gradient = true);
 
   void parameters_changed() noexcept { stale_ = true; }
   /// PyTorch's default: v (or weight) and bias ~ U(-1/sqrt(in), 1/sqrt(in)), g = ||v||.

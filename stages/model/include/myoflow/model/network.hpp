@@ -93,8 +93,15 @@ class Network {
   /// The same, but only input_gradient() changes: the parameter gradients are left as they
   /// were (VAT's dD/dx, which must not train the network).
   void input_gradient_only(std::span<const float> d_gesture, std::span<const float> d_domain);
-  /// dL/d input of the last backward, (batch, input_size()) in the input's (PyTorch) layout.
+  /// dL/d input of the last backward, (batch, input_size()) in the input's (PyTorch) layout;
+  /// empty after a backward() or backward_logits() with the input gradient switched off.
   ConstTensorView input_gradient() const noexcept { return dinput_.view(); }
+  /// Whether backward() and backward_logits() compute input_gradient() (on by default). A
+  /// training loop reads only the parameter gradients and switches it off: the first layer's
+  /// input gradient is the ConvNet's largest col2im and the TSD DNN's largest product.
+  /// input_gradient_only() computes it either way. Parameter gradients do not change.
+  void set_input_gradient(bool on) noexcept { input_gradient_ = on; }
+  bool input_gradient_enabled() const noexcept { return input_gradient_; }
   /// The gradient buffer of a parameter. Throws Error(usage) for an unknown key or a buffer.
   std::span<float> gradient(const std::string& key);
   /// Sets every parameter gradient to 0.
@@ -164,11 +171,13 @@ class Network {
   virtual void run(const float* input, std::size_t batch, Mode mode, Outputs& out) = 0;
   virtual void layers_changed() noexcept = 0;
   /// Back-propagates dL/d gesture logits and dL/d domain logits (both (batch, k)) through the
-  /// last train forward (whose features are `features`); writes dL/d input, PyTorch layout.
+  /// last train forward (whose features are `features`); writes dL/d input, PyTorch layout, or,
+  /// with d_input null, leaves the first layer's input gradient uncomputed.
   virtual void backprop(ConstTensorView features, ConstTensorView d_gesture, ConstTensorView d_domain,
                         float* d_input) = 0;
 
  private:
+  void backward_from_logits(std::span<const float> d_gesture, std::span<const float> d_domain, bool input_gradient);
   std::vector<TensorRef> refs() const;
   TensorRef ref(const std::string& key) const;  // throws for an unknown key
 
@@ -178,6 +187,7 @@ class Network {
   Tensor d_gesture_;      // (batch, n_classes) dL/d gesture logits
   Tensor d_domain_;       // (batch, 2) dL/d domain logits
   Tensor dinput_;         // (batch, input_size())
+  bool input_gradient_ = true;
   std::vector<float> grad_stash_;               // input_gradient_only(): the gradients it keeps
   std::vector<std::span<float>> grad_views_;    // every parameter's gradient buffer
   std::size_t input_numel_ = 0;  // input_size(), cached by reserve()
