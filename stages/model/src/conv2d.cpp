@@ -61,11 +61,15 @@ void Conv2d::reserve(std::size_t max_batch) {
 }
 
 void Conv2d::prepare() {
-  if (cfg_.weight_norm) wn_.compute(weight_.data());
-  for (std::size_t pt = 0; pt < weight_.size(); ++pt) wcol_[to_col_[pt]] = weight_[pt];
-  MatrixMap(packed_.data(), static_cast<Eigen::Index>(fan_in_), static_cast<Eigen::Index>(cfg_.out_channels)) =
-      ConstMatrixMap(wcol_.data(), static_cast<Eigen::Index>(cfg_.out_channels), static_cast<Eigen::Index>(fan_in_))
-          .transpose();
+  // Every step of a training: output channels are independent, so they are shared between the
+  // threads (weight norm per row, the permutation into im2col order within a row, W^T by columns).
+  const auto out = static_cast<Eigen::Index>(cfg_.out_channels), fan = static_cast<Eigen::Index>(fan_in_);
+  detail::split_half(cfg_.out_channels, 3 * weight_.size(), [&](std::size_t o0, std::size_t o1) noexcept {
+    if (cfg_.weight_norm) wn_.compute(weight_.data(), o0, o1);
+    for (std::size_t pt = o0 * fan_in_; pt < o1 * fan_in_; ++pt) wcol_[to_col_[pt]] = weight_[pt];
+    const auto o = static_cast<Eigen::Index>(o0), len = static_cast<Eigen::Index>(o1 - o0);
+    MatrixMap(packed_.data(), fan, out).middleCols(o, len) = ConstMatrixMap(wcol_.data(), out, fan).middleRows(o, len).transpose();
+  });
   stale_ = false;
 }
 
@@ -182,12 +186,14 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
       }
     });
   }
-  for (std::size_t pt = 0; pt < gw_.size(); ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);
-  if (cfg_.weight_norm) {
-    wn_.backward(gw_.data());
-  } else {
-    for (std::size_t i = 0; i < gw_.size(); ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
-  }
+  detail::split_half(out, 3 * gw_.size(), [&](std::size_t o0, std::size_t o1) noexcept {
+    for (std::size_t pt = o0 * fan_in_; pt < o1 * fan_in_; ++pt) gw_[pt] = static_cast<double>(gwc_[to_col_[pt]]);
+    if (cfg_.weight_norm) {
+      wn_.backward(gw_.data(), o0, o1);
+    } else {
+      for (std::size_t i = o0 * fan_in_; i < o1 * fan_in_; ++i) weight_grad_[i] += static_cast<float>(gw_[i]);
+    }
+  });
   if (cfg_.bias) detail::add_bias_gradient(dy.data, rows, out, bsum_, bias_grad_.data());
   return input_gradient ? dx_.view() : ConstTensorView{};
 }

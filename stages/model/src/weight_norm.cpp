@@ -23,8 +23,8 @@ double dot(const A* a, const B* b, std::size_t n) noexcept {
 WeightNorm::WeightNorm(std::size_t out, std::size_t fan_in)
     : out_(out), fan_in_(fan_in), v_(out * fan_in, 0.0f), g_(out, 0.0f), norm_(out, 0.0), g_grad_(out, 0.0f), v_grad_(out * fan_in, 0.0f) {}
 
-void WeightNorm::compute(float* w) noexcept {
-  for (std::size_t o = 0; o < out_; ++o) {
+void WeightNorm::compute(float* w, std::size_t o0, std::size_t o1) noexcept {
+  for (std::size_t o = o0; o < o1; ++o) {
     const float* vo = v_.data() + o * fan_in_;
     norm_[o] = std::sqrt(dot(vo, vo, fan_in_));
     const double scale = static_cast<double>(g_[o]) / norm_[o];
@@ -43,8 +43,8 @@ void WeightNorm::set_g_to_norms() noexcept {
   }
 }
 
-void WeightNorm::backward(const double* gw) noexcept {
-  for (std::size_t o = 0; o < out_; ++o) {
+void WeightNorm::backward(const double* gw, std::size_t o0, std::size_t o1) noexcept {
+  for (std::size_t o = o0; o < o1; ++o) {
     const float* vo = v_.data() + o * fan_in_;
     const double* go = gw + o * fan_in_;
     const double n = norm_[o];

@@ -40,9 +40,12 @@ class WeightNorm {
   /// g[o] = ||v[o]||, so that w = v (PyTorch's weight_norm at registration; the layers' initialise()).
   void set_g_to_norms() noexcept;
   /// Writes the effective weight w [out][fan_in]. A zero row of v gives a non-finite row (as PyTorch).
-  void compute(float* w) noexcept;
+  void compute(float* w) noexcept { compute(w, 0, out_); }
   /// Adds dL/dg and dL/dv for gw = dL/dw [out][fan_in] (the weight of the last compute()).
-  void backward(const double* gw) noexcept;
+  void backward(const double* gw) noexcept { backward(gw, 0, out_); }
+  /// The same for rows [o0, o1) only: rows are independent, so two threads may take a part each.
+  void compute(float* w, std::size_t o0, std::size_t o1) noexcept;
+  void backward(const double* gw, std::size_t o0, std::size_t o1) noexcept;
 
  private:
   std::size_t out_ = 0, fan_in_ = 0;
