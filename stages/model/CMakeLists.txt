@@ -15,8 +15,9 @@ set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2
 # and nothing here reads the floating-point exception flags.
 target_compile_options(myoflow_model PRIVATE -fno-trapping-math)
 set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
-# im2col's copies are tens of floats each, tens of thousands per batch: inline vector loops,
-# not one memcpy call each (GCC would otherwise recognise the loop as memcpy).
-set_source_files_properties(src/conv2d.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-loop-distribute-patterns")
+# im2col's copies are tens of floats each, tens of thousands per batch: vector loops, not one
+# memcpy call each (GCC would otherwise recognise the portable loop as memcpy).
+set_source_files_properties(src/runs.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-loop-distribute-patterns")
+set_source_files_properties(src/runs_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f")
 # The AVX-512F kernel likewise: one translation unit, intrinsics only, called only when the CPU has it.
 set_source_files_properties(src/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")

@@ -7,6 +7,7 @@
 #include "bias_gradient.hpp"
 #include "gemm.hpp"
 #include "parallel.hpp"
+#include "runs.hpp"
 #include "myoflow/runtime/error.hpp"
 
 namespace myoflow::model {
@@ -78,20 +79,16 @@ void Conv2d::im2col(ConstTensorView in, std::size_t i0, std::size_t i1, std::siz
   const std::size_t cin = cfg_.in_channels, kh = cfg_.kernel_h, run = cfg_.kernel_w * cin, width = j1 - j0;
   for (std::size_t i = i0; i < i1; ++i) {
     const float* xi = in.example(i);  // [in_h][in_w][cin]
-    for (std::size_t y = 0; y < out_h_; ++y)
-      for (std::size_t x = 0; x < out_w_; ++x) {
-        float* row = col + (((i - i0) * out_h_ + y) * out_w_ + x) * width;
-        for (std::size_t u = 0; u < kh; ++u) {
-          // Kernel row u is one contiguous run of the input in NHWC, columns [u*run, (u+1)*run).
-          const std::size_t lo = std::max(u * run, j0), hi = std::min((u + 1) * run, j1);
-          if (lo >= hi) continue;
-          // A loop, not memcpy: the runs are 28-400 floats, and a call per run showed in
-          // profiles (CMakeLists.txt keeps GCC from turning the loop back into the call).
-          const float* src = xi + ((y + u) * in_w_ + x) * cin + (lo - u * run);
-          float* dst = row + (lo - j0);
-          for (std::size_t j = 0; j < hi - lo; ++j) dst[j] = src[j];
-        }
+    for (std::size_t y = 0; y < out_h_; ++y) {
+      float* rows = col + ((i - i0) * out_h_ + y) * out_w_ * width;  // this output row's im2col rows
+      for (std::size_t u = 0; u < kh; ++u) {
+        // Kernel row u is one contiguous run of the input in NHWC, columns [u*run, (u+1)*run);
+        // consecutive output columns start cin floats further on.
+        const std::size_t lo = std::max(u * run, j0), hi = std::min((u + 1) * run, j1);
+        if (lo < hi)
+          detail::copy_runs(rows + (lo - j0), width, xi + (y + u) * in_w_ * cin + (lo - u * run), cin, out_w_, hi - lo);
       }
+    }
   }
 }
 

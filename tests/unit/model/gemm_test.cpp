@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "../../../stages/model/src/gemm.hpp"
+#include "../../../stages/model/src/runs.hpp"
 #include "myoflow/model/threads.hpp"
 
 using namespace myoflow::model::detail;
@@ -109,6 +110,31 @@ TEST_CASE("k run in two calls, the second accumulating (_acc), gives the bits of
         CHECK(one == two);
       }
   }
+}
+
+TEST_CASE("im2col's run copy: the AVX-512F one gives the portable one's result, every length and tail") {
+  __builtin_cpu_init();
+  const bool avx512 = __builtin_cpu_supports("avx512f");
+  std::vector<float> src(4000);
+  for (std::size_t i = 0; i < src.size(); ++i) src[i] = static_cast<float>(i) * 0.5f - 3.0f;
+  for (const std::size_t len : {1u, 4u, 15u, 16u, 17u, 28u, 33u, 112u})
+    for (const std::size_t stride : {1u, 4u, 16u}) {
+      const std::size_t count = 18, width = len + 5;  // destination rows longer than a run: the gap stays untouched
+      std::vector<float> want(count * width, -7.0f), got(count * width, -7.0f), dispatched(count * width, -7.0f);
+      copy_runs_portable(want.data(), width, src.data() + 3, stride, count, len);
+      copy_runs(dispatched.data(), width, src.data() + 3, stride, count, len);
+      INFO("len ", len, " stride ", stride);
+      CHECK(dispatched == want);
+      bool copied = true;
+      for (std::size_t r = 0; r < count; ++r)
+        for (std::size_t j = 0; j < width; ++j)
+          copied = copied && want[r * width + j] == (j < len ? src[3 + r * stride + j] : -7.0f);
+      CHECK(copied);
+      if (avx512) {
+        copy_runs_avx512(got.data(), width, src.data() + 3, stride, count, len);
+        CHECK(got == want);
+      }
+    }
 }
 
 TEST_CASE("a product split over two threads gives the same bits as one thread, by rows and by columns") {
