@@ -58,7 +58,6 @@ void Conv2d::reserve(std::size_t max_batch) {
   const std::size_t rows = max_batch * out_h_ * out_w_;
   out_.reserve(rows * cfg_.out_channels);
   dx_.reserve(max_batch * in_h_ * in_w_ * cfg_.in_channels);
-  dyt_.reserve(rows * cfg_.out_channels);
 }
 
 void Conv2d::prepare() {
@@ -141,17 +140,16 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
   const std::size_t out = cfg_.out_channels;
   const std::size_t rows = n * out_h_ * out_w_;
 
-  // dW = dY^T col in im2col order (float GEMMs), then permuted to PyTorch's (out, in, kh, kw).
-  // The layers' GEMM kernel (gemm.hpp) on dY^T [out][rows] x col [rows][fan_in].
-  dyt_.resize(rows * out);
-  detail::split_half(rows, rows * out, [&](std::size_t r0, std::size_t r1) noexcept {
-    const auto len = static_cast<Eigen::Index>(r1 - r0), r = static_cast<Eigen::Index>(r0);
-    const auto o = static_cast<Eigen::Index>(out), all = static_cast<Eigen::Index>(rows);
-    MatrixMap(dyt_.data(), o, all).middleCols(r, len) = ConstMatrixMap(dy.data, all, o).middleRows(r, len).transpose();
-  });
+  // dW = dY^T col in im2col order (float GEMMs that read dY [rows][out] transposed, gemm.hpp's
+  // _at_acc on a zeroed dW), then permuted to PyTorch's (out, in, kh, kw). dW's columns are
+  // shared between the threads; each element is one chain over all rows in order.
+  const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16);
   if (input_gradient) dx_.resize(in.dims);
   if (whole_input_) {
-    detail::gemm()(out, fan_in_, rows, dyt_.data(), rows, in.data, fan_in_, nullptr, gwc_.data(), fan_in_);
+    detail::split(fan_in_, jsplit, rows * fan_in_, [&](std::size_t j0, std::size_t j1) noexcept {
+      for (std::size_t o = 0; o < out; ++o) std::fill(gwc_.data() + o * fan_in_ + j0, gwc_.data() + o * fan_in_ + j1, 0.0f);
+      detail::kernel_at_acc()(out, j1 - j0, rows, dy.data, out, in.data + j0, fan_in_, nullptr, gwc_.data() + j0, fan_in_);
+    });
     if (input_gradient)
       detail::gemm()(rows, fan_in_, out, dy.data, out, wcol_.data(), fan_in_, nullptr, dx_.data(), fan_in_);
   } else {
@@ -160,7 +158,6 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
     // (gemm.hpp, _acc), so each element is the single chain over all rows in order; and dX =
     // col2im(dY W) for its half of the chunks, whose examples are independent.
     const std::size_t per = out_h_ * out_w_, chunks = (n + chunk_ - 1) / chunk_;
-    const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16);
     const std::size_t dsplit = input_gradient ? chunks / 2 : 0, dend = input_gradient ? chunks : 0;
     detail::split(2, 1, rows * fan_in_, [&](std::size_t p0, std::size_t p1) noexcept {
       for (std::size_t p = p0; p < p1; ++p) {
@@ -168,12 +165,13 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
         const std::size_t d0 = p == 0 ? 0 : dsplit, d1 = p == 0 ? dsplit : dend;
         float* col = col_[p].data();
         float* dcol = dcol_[p].data();
+        for (std::size_t o = 0; o < out; ++o) std::fill(gwc_.data() + o * fan_in_ + j0, gwc_.data() + o * fan_in_ + j1, 0.0f);
         for (std::size_t ch = 0; ch < chunks; ++ch) {
           const std::size_t i0 = ch * chunk_, i1 = std::min(n, i0 + chunk_), r0 = i0 * per, len = (i1 - i0) * per;
           if (j1 > j0) {
             im2col(in, i0, i1, j0, j1, col);
-            (ch == 0 ? detail::kernel() : detail::kernel_acc())(out, j1 - j0, len, dyt_.data() + r0, rows, col,
-                                                                 j1 - j0, nullptr, gwc_.data() + j0, fan_in_);
+            detail::kernel_at_acc()(out, j1 - j0, len, dy.data + r0 * out, out, col, j1 - j0, nullptr,
+                                    gwc_.data() + j0, fan_in_);
           }
           if (ch >= d0 && ch < d1) {
             detail::kernel()(len, fan_in_, out, dy.data + r0 * out, out, wcol_.data(), fan_in_, nullptr, dcol, fan_in_);

@@ -8,15 +8,14 @@
 namespace myoflow::model::detail {
 
 namespace {
-void portable(bool acc, std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-              std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+void portable(bool acc, bool at, std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda,
+              const float* b, std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   for (std::size_t i = 0; i < m; ++i) {
     float* ci = c + i * ldc;  // [n]
     if (!acc)
       for (std::size_t j = 0; j < n; ++j) ci[j] = 0.0f;
-    const float* ai = a + i * lda;
     for (std::size_t p = 0; p < k; ++p) {  // k in order for every element: the determinism contract
-      const float av = ai[p];
+      const float av = at ? a[p * lda + i] : a[i * lda + p];
       const float* bp = b + p * ldb;
       for (std::size_t j = 0; j < n; ++j) ci[j] += av * bp[j];
     }
@@ -28,12 +27,12 @@ void portable(bool acc, std::size_t m, std::size_t n, std::size_t k, const float
 
 void gemm_portable(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                    std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  portable(false, m, n, k, a, lda, b, ldb, bias, c, ldc);
+  portable(false, false, m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
-void gemm_portable_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                       std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  portable(true, m, n, k, a, lda, b, ldb, bias, c, ldc);
+void gemm_at_acc_portable(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                          std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  portable(true, true, m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 namespace {
@@ -65,7 +64,9 @@ const bool k_avx2 = cpu_has_avx2_fma() && allowed("avx2");
 }  // namespace
 
 GemmFn kernel() noexcept { return k_avx512 ? &gemm_avx512 : k_avx2 ? &gemm_avx2 : &gemm_portable; }
-GemmFn kernel_acc() noexcept { return k_avx512 ? &gemm_avx512_acc : k_avx2 ? &gemm_avx2_acc : &gemm_portable_acc; }
+GemmFn kernel_at_acc() noexcept {
+  return k_avx512 ? &gemm_at_acc_avx512 : k_avx2 ? &gemm_at_acc_avx2 : &gemm_at_acc_portable;
+}
 
 // Large products (training batches, not batch-1 inference) are split over the helper thread
 // (parallel.hpp): by rows, the caller taking the top whole 6-row tiles, or by columns when there

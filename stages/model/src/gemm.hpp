@@ -30,16 +30,18 @@ void gemm_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std:
 void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                  std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
 
-/// C += A * B (+ bias): the same products, each element's chain going on from the value in C
-/// instead of 0. Running k in two calls, [0, k1) then [k1, k) with _acc, gives the bits of one
-/// call over [0, k) when the bias is given only to the last; a conv layer's weight gradient sums
-/// over the batch's output pixels in example chunks this way (conv2d.cpp).
-void gemm_portable_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                       std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
-void gemm_avx2_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                   std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
-void gemm_avx512_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                     std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
+/// C += A * B (+ bias) with A given transposed: [k][m], row stride lda (element (i, p) at
+/// a[p * lda + i]); each element's chain goes on from the value in C instead of 0. On a zeroed C
+/// this is the plain product's chain (which starts at 0 too), and running k in two calls, [0, k1)
+/// then [k1, k), gives the bits of one call over [0, k) when the bias is given only to the last.
+/// A conv layer's weight gradient dY^T col reads dY [rows][out] this way, without a transposed
+/// copy, and sums over the batch's output pixels in example chunks (conv2d.cpp).
+void gemm_at_acc_portable(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda,
+                          const float* b, std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
+void gemm_at_acc_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                      std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
+void gemm_at_acc_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                        std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept;
 
 /// The product for this CPU: large ones split by rows, or by columns when there are few rows,
 /// over two threads (gemm.cpp and parallel.hpp, same bits whatever the split; MYOFLOW_THREADS=1
@@ -47,8 +49,8 @@ void gemm_avx512_acc(std::size_t m, std::size_t n, std::size_t k, const float* a
 GemmFn gemm() noexcept;
 /// The single-thread kernel for this CPU (MYOFLOW_GEMM=avx2|portable narrows the choice).
 GemmFn kernel() noexcept;
-/// Its accumulating twin (C += A * B, above).
-GemmFn kernel_acc() noexcept;
+/// Its twin that reads A transposed and accumulates (above).
+GemmFn kernel_at_acc() noexcept;
 /// "avx512f", "avx2-fma" or "portable".
 const char* gemm_name() noexcept;
 

@@ -7,7 +7,8 @@
 // (row, lane); per k: 2 loads of B, 6 broadcasts of A, 12 FMAs. Fewer rows (row tails, and the
 // batch-1 case: a GEMV) take wider tiles, up to 64 columns for one row, so that enough
 // independent FMA chains hide the FMA latency; k is never split, which keeps every element's
-// summation order (gemm.hpp). gemm_avx2_acc goes on with the chains from the values in C. Column tails use masked loads and stores (lanes past n are
+// summation order (gemm.hpp). gemm_at_acc_avx2 reads A transposed and goes on with the chains
+// from the values in C. Column tails use masked loads and stores (lanes past n are
 // neither read nor written).
 
 #include <immintrin.h>
@@ -28,7 +29,7 @@ inline __m256i lanes(std::size_t r) noexcept {
 
 // One MR x (8*NV) tile of C. MASK: the last vector holds fewer than 8 valid columns. ACC: the
 // chains go on from the values in C (gemm_avx2_acc) instead of starting at 0.
-template <int MR, int NV, bool MASK, bool ACC>
+template <int MR, int NV, bool MASK, bool ACC, bool AT>
 inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                  const float* bias, float* c, std::size_t ldc, __m256i mask) noexcept {
   __m256 acc[MR][NV];
@@ -51,7 +52,7 @@ inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float*
       bv[v] = (MASK && v == NV - 1) ? _mm256_maskload_ps(bp + 8 * v, mask) : _mm256_loadu_ps(bp + 8 * v);
 #pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
-      const __m256 av = _mm256_broadcast_ss(a + static_cast<std::size_t>(r) * lda + p);
+      const __m256 av = _mm256_broadcast_ss(AT ? a + p * lda + static_cast<std::size_t>(r) : a + static_cast<std::size_t>(r) * lda + p);
 #pragma GCC unroll 8
       for (int v = 0; v < NV; ++v) acc[r][v] = _mm256_fmadd_ps(av, bv[v], acc[r][v]);
     }
@@ -83,7 +84,7 @@ inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float*
 template <int MR>
 constexpr int wide_vectors = MR >= 5 ? 2 : MR >= 3 ? 3 : MR == 2 ? 4 : 8;
 
-template <int MR, bool ACC>
+template <int MR, bool ACC, bool AT>
 void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                const float* bias, float* c, std::size_t ldc) noexcept {
   const __m256i none = _mm256_setzero_si256();
@@ -92,32 +93,33 @@ void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, co
   std::size_t j = 0;
   if constexpr (nvw > 2)
     for (; j + wcols <= n; j += wcols)
-      tile<MR, nvw, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+      tile<MR, nvw, false, ACC, AT>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   for (; j + 16 <= n; j += 16)
-    tile<MR, 2, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+    tile<MR, 2, false, ACC, AT>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   const std::size_t rest = n - j;
   const float* bj = bias == nullptr ? nullptr : bias + j;
   if (rest > 8)
-    tile<MR, 2, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 8));
+    tile<MR, 2, true, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 8));
   else if (rest == 8)
-    tile<MR, 1, false, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
+    tile<MR, 1, false, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
   else if (rest > 0)
-    tile<MR, 1, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
+    tile<MR, 1, true, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
 }
 
-template <bool ACC>
+template <bool ACC, bool AT = false>
 void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
           std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   std::size_t i = 0;
-  for (; i + 6 <= m; i += 6) row_block<6, ACC>(n, k, a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
-  const float* ai = a + i * lda;
+  // Row i of A starts at a + i * lda, or at a + i when A is given transposed ([k][m]).
+  for (; i + 6 <= m; i += 6) row_block<6, ACC, AT>(n, k, AT ? a + i : a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
+  const float* ai = AT ? a + i : a + i * lda;
   float* ci = c + i * ldc;
   switch (m - i) {
-    case 5: row_block<5, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 4: row_block<4, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 3: row_block<3, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 2: row_block<2, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 1: row_block<1, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 5: row_block<5, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 4: row_block<4, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 3: row_block<3, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 2: row_block<2, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 1: row_block<1, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
     default: break;
   }
 }
@@ -129,9 +131,9 @@ void gemm_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std:
   rows<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
-void gemm_avx2_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                   std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  rows<true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+void gemm_at_acc_avx2(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                      std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  rows<true, true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 }  // namespace myoflow::model::detail

@@ -27,7 +27,7 @@ inline __mmask16 lanes(std::size_t r) noexcept { return static_cast<__mmask16>((
 
 // One MR x (16*NV) tile of C. MASK: the last vector holds fewer than 16 valid columns.
 // ACC: the chains continue from the values in C (a later k block, see gemm_avx512) instead of 0.
-template <int MR, int NV, bool MASK, bool ACC>
+template <int MR, int NV, bool MASK, bool ACC, bool AT>
 inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                  const float* bias, float* c, std::size_t ldc, __mmask16 mask) noexcept {
   __m512 acc[MR][NV];
@@ -50,7 +50,7 @@ inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float*
       bv[v] = (MASK && v == NV - 1) ? _mm512_maskz_loadu_ps(mask, bp + 16 * v) : _mm512_loadu_ps(bp + 16 * v);
 #pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
-      const __m512 av = _mm512_set1_ps(a[static_cast<std::size_t>(r) * lda + p]);
+      const __m512 av = _mm512_set1_ps(AT ? a[p * lda + static_cast<std::size_t>(r)] : a[static_cast<std::size_t>(r) * lda + p]);
 #pragma GCC unroll 8
       for (int v = 0; v < NV; ++v) acc[r][v] = _mm512_fmadd_ps(av, bv[v], acc[r][v]);
     }
@@ -82,7 +82,7 @@ inline void tile(std::size_t kdim, const float* a, std::size_t lda, const float*
 template <int MR>
 constexpr int wide_vectors = MR >= 5 ? 2 : MR >= 3 ? 3 : MR == 2 ? 4 : 8;
 
-template <int MR, bool ACC>
+template <int MR, bool ACC, bool AT>
 void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b, std::size_t ldb,
                const float* bias, float* c, std::size_t ldc) noexcept {
   const __mmask16 none = 0;
@@ -91,32 +91,33 @@ void row_block(std::size_t n, std::size_t k, const float* a, std::size_t lda, co
   std::size_t j = 0;
   if constexpr (nvw > 2)
     for (; j + wcols <= n; j += wcols)
-      tile<MR, nvw, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+      tile<MR, nvw, false, ACC, AT>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   for (; j + 32 <= n; j += 32)
-    tile<MR, 2, false, ACC>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
+    tile<MR, 2, false, ACC, AT>(k, a, lda, b + j, ldb, bias == nullptr ? nullptr : bias + j, c + j, ldc, none);
   const std::size_t rest = n - j;
   const float* bj = bias == nullptr ? nullptr : bias + j;
   if (rest > 16)
-    tile<MR, 2, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 16));
+    tile<MR, 2, true, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest - 16));
   else if (rest == 16)
-    tile<MR, 1, false, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
+    tile<MR, 1, false, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, none);
   else if (rest > 0)
-    tile<MR, 1, true, ACC>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
+    tile<MR, 1, true, ACC, AT>(k, a, lda, b + j, ldb, bj, c + j, ldc, lanes(rest));
 }
 
-template <bool ACC>
+template <bool ACC, bool AT = false>
 void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
           std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   std::size_t i = 0;
-  for (; i + 6 <= m; i += 6) row_block<6, ACC>(n, k, a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
-  const float* ai = a + i * lda;
+  // Row i of A starts at a + i * lda, or at a + i when A is given transposed ([k][m]).
+  for (; i + 6 <= m; i += 6) row_block<6, ACC, AT>(n, k, AT ? a + i : a + i * lda, lda, b, ldb, bias, c + i * ldc, ldc);
+  const float* ai = AT ? a + i : a + i * lda;
   float* ci = c + i * ldc;
   switch (m - i) {
-    case 5: row_block<5, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 4: row_block<4, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 3: row_block<3, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 2: row_block<2, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
-    case 1: row_block<1, ACC>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 5: row_block<5, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 4: row_block<4, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 3: row_block<3, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 2: row_block<2, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
+    case 1: row_block<1, ACC, AT>(n, k, ai, lda, b, ldb, bias, ci, ldc); break;
     default: break;
   }
 }
@@ -129,36 +130,38 @@ void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size
 // on from the value it left in C (a float, as in the register), and the bias is added after the
 // last block: every element is the same FMA chain as unblocked, bit for bit.
 namespace {
+template <bool AT>
 void blocked(bool acc, std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
              std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   constexpr std::size_t b_block_floats = 64 * 1024;  // 256 KiB of B per k block: within L2
   const std::size_t kc = n == 0 || b_block_floats / n < 64 ? 64 : b_block_floats / n;
   if (m <= 6 || k <= 2 * kc) {
     if (acc)
-      rows<true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+      rows<true, AT>(m, n, k, a, lda, b, ldb, bias, c, ldc);
     else
-      rows<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+      rows<false, AT>(m, n, k, a, lda, b, ldb, bias, c, ldc);
     return;
   }
   for (std::size_t k0 = 0; k0 < k; k0 += kc) {
     const std::size_t len = k - k0 < kc ? k - k0 : kc;
     const float* bias_last = k0 + len == k ? bias : nullptr;
+    const float* ak = AT ? a + k0 * lda : a + k0;  // column k0 of A, or its row k0 when transposed
     if (k0 == 0 && !acc)
-      rows<false>(m, n, len, a, lda, b, ldb, bias_last, c, ldc);
+      rows<false, AT>(m, n, len, ak, lda, b, ldb, bias_last, c, ldc);
     else
-      rows<true>(m, n, len, a + k0, lda, b + k0 * ldb, ldb, bias_last, c, ldc);
+      rows<true, AT>(m, n, len, ak, lda, b + k0 * ldb, ldb, bias_last, c, ldc);
   }
 }
 }  // namespace
 
 void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  blocked(false, m, n, k, a, lda, b, ldb, bias, c, ldc);
+  blocked<false>(false, m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
-void gemm_avx512_acc(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
-                     std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  blocked(true, m, n, k, a, lda, b, ldb, bias, c, ldc);
+void gemm_at_acc_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+                        std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
+  blocked<true>(true, m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 }  // namespace myoflow::model::detail

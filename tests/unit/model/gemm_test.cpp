@@ -76,18 +76,18 @@ TEST_CASE("a long k run in blocks (the AVX-512 kernel) gives the bits of one unb
     }
 }
 
-TEST_CASE("k run in two calls, the second accumulating (_acc), gives the bits of one call, every kernel") {
+TEST_CASE("the transposed-A accumulating kernels give the plain product's bits, k in one call or two") {
   __builtin_cpu_init();
   const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   const bool avx512 = __builtin_cpu_supports("avx512f") && avx2;
   struct Kernel {
     const char* name;
-    GemmFn whole, acc;
+    GemmFn plain, at_acc;
     bool available;
   };
-  const Kernel kernels[] = {{"portable", &gemm_portable, &gemm_portable_acc, true},
-                            {"avx2", &gemm_avx2, &gemm_avx2_acc, avx2},
-                            {"avx512", &gemm_avx512, &gemm_avx512_acc, avx512}};
+  const Kernel kernels[] = {{"portable", &gemm_portable, &gemm_at_acc_portable, true},
+                            {"avx2", &gemm_avx2, &gemm_at_acc_avx2, avx2},
+                            {"avx512", &gemm_avx512, &gemm_at_acc_avx512, avx512}};
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   // The shapes of a conv layer's weight gradient over example chunks (m = output channels, k the
@@ -99,13 +99,15 @@ TEST_CASE("k run in two calls, the second accumulating (_acc), gives the bits of
     if (!kernel.available) continue;
     for (const Shape s : {Shape{16, 64, 1512, 504}, Shape{7, 1030, 300, 130}, Shape{13, 33, 10, 1}})
       for (const bool with_bias : {false, true}) {
-        std::vector<float> a(s.m * s.k), b(s.k * s.n), bias(s.n), one(s.m * s.n), two(s.m * s.n);
+        std::vector<float> a(s.m * s.k), at(s.k * s.m), b(s.k * s.n), bias(s.n), one(s.m * s.n), two(s.m * s.n, 0.0f);
         for (auto* v : {&a, &b, &bias})
           for (auto& x : *v) x = u(rng);
+        for (std::size_t i = 0; i < s.m; ++i)
+          for (std::size_t p = 0; p < s.k; ++p) at[p * s.m + i] = a[i * s.k + p];
         const float* bp = with_bias ? bias.data() : nullptr;
-        kernel.whole(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bp, one.data(), s.n);
-        kernel.whole(s.m, s.n, s.k1, a.data(), s.k, b.data(), s.n, nullptr, two.data(), s.n);
-        kernel.acc(s.m, s.n, s.k - s.k1, a.data() + s.k1, s.k, b.data() + s.k1 * s.n, s.n, bp, two.data(), s.n);
+        kernel.plain(s.m, s.n, s.k, a.data(), s.k, b.data(), s.n, bp, one.data(), s.n);
+        kernel.at_acc(s.m, s.n, s.k1, at.data(), s.m, b.data(), s.n, nullptr, two.data(), s.n);
+        kernel.at_acc(s.m, s.n, s.k - s.k1, at.data() + s.k1 * s.m, s.m, b.data() + s.k1 * s.n, s.n, bp, two.data(), s.n);
         INFO(kernel.name, " m ", s.m, " n ", s.n, " k ", s.k, " bias ", with_bias);
         CHECK(one == two);
       }

@@ -102,7 +102,6 @@ class Conv2d {
   std::vector<float> bias_grad_;    // (out)
   std::vector<float> gwc_;          // backward scratch: dL/dW [out][fan_in], im2col order
   std::vector<double> gw_;          // the same in PyTorch order
-  std::vector<float> dyt_;          // dL/dY transposed, [out][n*oh*ow]
   std::vector<float> wcol_;         // effective weight [out][fan_in] in im2col order (prepare())
   std::vector<std::uint32_t> to_col_;  // PyTorch index (o, c, u, t) -> its place in wcol_
   std::vector<double> bsum_;        // (out) backward scratch: dL/d bias of this batch
