@@ -439,6 +439,7 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
         [this](bool) {
           std::lock_guard lock(s_->mutex);
           --s_->clients;
+          s_->changed.notify_all();  // stop() waits for the last page to have its "end"
         });
   });
   svr.Post("/api/adapt-now", [this](const httplib::Request& req, httplib::Response& res) {
@@ -559,6 +560,14 @@ void WebMonitor::stop() {
     if (s.stopping && !s.thread.joinable()) return;
     s.stopping = true;
     s.changed.notify_all();
+  }
+  {
+    // The server's stop() ends a chunked stream without calling its provider again, so a page
+    // whose provider was between two calls would miss what is left and "end". Each stream writes
+    // them and ends itself on `stopping`; wait for that, bounded (a page that reads nothing must
+    // not hold the launcher).
+    std::unique_lock lock(s.mutex);
+    s.changed.wait_for(lock, std::chrono::seconds(2), [&] { return s.clients == 0; });
   }
   if (s.server) s.server->stop();
   if (s.thread.joinable()) s.thread.join();

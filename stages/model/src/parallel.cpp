@@ -88,7 +88,9 @@ class Helper {
     const auto until = std::chrono::steady_clock::now() + k_spin;
     for (unsigned i = 0;; ++i) {
       if (done()) return true;
-      __builtin_ia32_pause();
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();  // let the other hyperthread run; no effect on the result
+#endif
       if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) return done();
     }
   }
