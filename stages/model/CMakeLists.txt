@@ -16,8 +16,11 @@ set_source_files_properties(src/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2
 target_compile_options(myoflow_model PRIVATE -fno-trapping-math)
 set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # im2col's copies are tens of floats each, tens of thousands per batch: vector loops, not one
-# memcpy call each (GCC would otherwise recognise the portable loop as memcpy).
-set_source_files_properties(src/runs.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-loop-distribute-patterns")
+# memcpy call each (GCC would otherwise recognise the portable loop as memcpy; the flag is
+# GCC's, and clang, which builds only the fuzz targets, goes without it).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/runs.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-loop-distribute-patterns")
+endif()
 set_source_files_properties(src/runs_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f")
 # The AVX-512F kernel likewise: one translation unit, intrinsics only, called only when the CPU has it.
 set_source_files_properties(src/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")
