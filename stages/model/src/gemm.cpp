@@ -74,9 +74,9 @@ GemmFn kernel_at_acc() noexcept {
 // Every element is still one kernel call's FMA chain, so the result does not depend on the split
 // or the thread count.
 //
-// 8 M multiply-adds (about 40 us here). The TSD DNN's products (at most ~6 M at batch 128) stay
-// whole: splitting them at 2^22 gained nothing measurable. The ConvNet's batch-64 products
-// (8-16 M, SCADANN's step 3) gain from the split.
+// 8 M multiply-adds (about 40 us here). The TSD DNN's batch-64 products (~5 M) stay whole:
+// split at 2^22, its step was 5 % slower. Its first layer at batch 128 (~10 M) is split and no
+// slower for it; the ConvNet's batch-64 products (8-16 M, SCADANN's step 3) gain from the split.
 constexpr double k_split_macs = 1 << 23;
 
 struct Product {
