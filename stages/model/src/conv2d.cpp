@@ -144,10 +144,13 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
   // _at_acc on a zeroed dW), then permuted to PyTorch's (out, in, kh, kw). dW's columns are
   // shared between the threads; each element is one chain over all rows in order.
   const std::size_t jsplit = std::min(fan_in_, (fan_in_ / 2 + 15) / 16 * 16);
+  const auto zero_dw_columns = [&](std::size_t j0, std::size_t j1) noexcept {
+    for (std::size_t o = 0; o < out; ++o) std::fill(gwc_.data() + o * fan_in_ + j0, gwc_.data() + o * fan_in_ + j1, 0.0f);
+  };
   if (input_gradient) dx_.resize(in.dims);
   if (whole_input_) {
     detail::split(fan_in_, jsplit, rows * fan_in_, [&](std::size_t j0, std::size_t j1) noexcept {
-      for (std::size_t o = 0; o < out; ++o) std::fill(gwc_.data() + o * fan_in_ + j0, gwc_.data() + o * fan_in_ + j1, 0.0f);
+      zero_dw_columns(j0, j1);
       detail::kernel_at_acc()(out, j1 - j0, rows, dy.data, out, in.data + j0, fan_in_, nullptr, gwc_.data() + j0, fan_in_);
     });
     if (input_gradient)
@@ -155,7 +158,7 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
   } else {
     // Two parts, one per thread (or both in turn on one): part p computes dW's columns
     // [jsplit*p, ...) over every chunk, each chain going on from where the previous chunk left it
-    // (gemm.hpp, _acc), so each element is the single chain over all rows in order; and dX =
+    // (gemm.hpp, _at_acc), so each element is the single chain over all rows in order; and dX =
     // col2im(dY W) for its half of the chunks, whose examples are independent.
     const std::size_t per = out_h_ * out_w_, chunks = (n + chunk_ - 1) / chunk_;
     const std::size_t dsplit = input_gradient ? chunks / 2 : 0, dend = input_gradient ? chunks : 0;
@@ -165,7 +168,7 @@ ConstTensorView Conv2d::backward(ConstTensorView in, ConstTensorView dy, bool in
         const std::size_t d0 = p == 0 ? 0 : dsplit, d1 = p == 0 ? dsplit : dend;
         float* col = col_[p].data();
         float* dcol = dcol_[p].data();
-        for (std::size_t o = 0; o < out; ++o) std::fill(gwc_.data() + o * fan_in_ + j0, gwc_.data() + o * fan_in_ + j1, 0.0f);
+        zero_dw_columns(j0, j1);
         for (std::size_t ch = 0; ch < chunks; ++ch) {
           const std::size_t i0 = ch * chunk_, i1 = std::min(n, i0 + chunk_), r0 = i0 * per, len = (i1 - i0) * per;
           if (j1 > j0) {

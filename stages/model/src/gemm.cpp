@@ -79,35 +79,20 @@ GemmFn kernel_at_acc() noexcept {
 // slower for it; the ConvNet's batch-64 products (8-16 M, SCADANN's step 3) gain from the split.
 constexpr double k_split_macs = 1 << 23;
 
-struct Product {
-  std::size_t m, n, k;
-  const float* a;
-  std::size_t lda;
-  const float* b;
-  std::size_t ldb;
-  const float* bias;
-  float* c;
-  std::size_t ldc;
-};
-
 void gemm_dispatch(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                    std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  const GemmFn f = kernel();
-  const Product p{m, n, k, a, lda, b, ldb, bias, c, ldc};
-  if (static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k) >= k_split_macs) {
-    const auto rows = [](const void* ctx, std::size_t r0, std::size_t r1) noexcept {
-      const Product& q = *static_cast<const Product*>(ctx);
-      kernel()(r1 - r0, q.n, q.k, q.a + r0 * q.lda, q.lda, q.b, q.ldb, q.bias, q.c + r0 * q.ldc, q.ldc);
-    };
-    const auto cols = [](const void* ctx, std::size_t j0, std::size_t j1) noexcept {
-      const Product& q = *static_cast<const Product*>(ctx);
-      kernel()(q.m, j1 - j0, q.k, q.a, q.lda, q.b + j0, q.ldb, q.bias == nullptr ? nullptr : q.bias + j0,
-               q.c + j0, q.ldc);
-    };
-    if (m >= 24 && split_on_helper(m, (m / 2 + 5) / 6 * 6, rows, &p)) return;
-    if (m < 24 && n >= 64 && split_on_helper(n, (n / 2 + 31) / 32 * 32, cols, &p)) return;
+  const bool large = static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k) >= k_split_macs;
+  if (m >= 24) {
+    split_if(large, m, (m / 2 + 5) / 6 * 6, [&](std::size_t r0, std::size_t r1) noexcept {
+      kernel()(r1 - r0, n, k, a + r0 * lda, lda, b, ldb, bias, c + r0 * ldc, ldc);
+    });
+  } else if (n >= 64) {
+    split_if(large, n, (n / 2 + 31) / 32 * 32, [&](std::size_t j0, std::size_t j1) noexcept {
+      kernel()(m, j1 - j0, k, a, lda, b + j0, ldb, bias == nullptr ? nullptr : bias + j0, c + j0, ldc);
+    });
+  } else {
+    kernel()(m, n, k, a, lda, b, ldb, bias, c, ldc);
   }
-  f(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 GemmFn gemm() noexcept { return &gemm_dispatch; }

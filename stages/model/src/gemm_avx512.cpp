@@ -130,23 +130,21 @@ void rows(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size
 // on from the value it left in C (a float, as in the register), and the bias is added after the
 // last block: every element is the same FMA chain as unblocked, bit for bit.
 namespace {
+// AT: A transposed, and C accumulated (gemm_at_acc_avx512); else the plain product.
 template <bool AT>
-void blocked(bool acc, std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
+void blocked(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
              std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
   constexpr std::size_t b_block_floats = 64 * 1024;  // 256 KiB of B per k block: within L2
   const std::size_t kc = n == 0 || b_block_floats / n < 64 ? 64 : b_block_floats / n;
   if (m <= 6 || k <= 2 * kc) {
-    if (acc)
-      rows<true, AT>(m, n, k, a, lda, b, ldb, bias, c, ldc);
-    else
-      rows<false, AT>(m, n, k, a, lda, b, ldb, bias, c, ldc);
+    rows<AT, AT>(m, n, k, a, lda, b, ldb, bias, c, ldc);
     return;
   }
   for (std::size_t k0 = 0; k0 < k; k0 += kc) {
     const std::size_t len = k - k0 < kc ? k - k0 : kc;
     const float* bias_last = k0 + len == k ? bias : nullptr;
     const float* ak = AT ? a + k0 * lda : a + k0;  // column k0 of A, or its row k0 when transposed
-    if (k0 == 0 && !acc)
+    if (k0 == 0 && !AT)
       rows<false, AT>(m, n, len, ak, lda, b, ldb, bias_last, c, ldc);
     else
       rows<true, AT>(m, n, len, ak, lda, b + k0 * ldb, ldb, bias_last, c, ldc);
@@ -156,12 +154,12 @@ void blocked(bool acc, std::size_t m, std::size_t n, std::size_t k, const float*
 
 void gemm_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  blocked<false>(false, m, n, k, a, lda, b, ldb, bias, c, ldc);
+  blocked<false>(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 void gemm_at_acc_avx512(std::size_t m, std::size_t n, std::size_t k, const float* a, std::size_t lda, const float* b,
                         std::size_t ldb, const float* bias, float* c, std::size_t ldc) noexcept {
-  blocked<true>(true, m, n, k, a, lda, b, ldb, bias, c, ldc);
+  blocked<true>(m, n, k, a, lda, b, ldb, bias, c, ldc);
 }
 
 }  // namespace myoflow::model::detail

@@ -27,17 +27,24 @@ bool split_on_helper(std::size_t n, std::size_t at, RangeFn fn, const void* ctx)
 /// on a VM: loops over fewer values than this (about 10 µs of memory-bound work) run whole here.
 inline constexpr std::size_t k_split_elements = std::size_t{1} << 15;
 
-/// f(begin, end) over [0, n): split at `at` when `elements` (the work, in values touched) is
-/// worth a helper, else whole here. f must not throw.
+/// f(begin, end) over [0, n): split at `at` when `worth` (and 0 < at < n), else whole here.
+/// f must not throw.
 template <class F>
-void split(std::size_t n, std::size_t at, std::size_t elements, const F& f) noexcept {
-  if (elements >= k_split_elements && at > 0 && at < n) {
+void split_if(bool worth, std::size_t n, std::size_t at, const F& f) noexcept {
+  if (worth && at > 0 && at < n) {
     const RangeFn call = [](const void* ctx, std::size_t b, std::size_t e) noexcept {
       (*static_cast<const F*>(ctx))(b, e);
     };
     if (split_on_helper(n, at, call, &f)) return;
   }
   f(std::size_t{0}, n);
+}
+
+/// split_if() for an element loop: worth a helper when `elements` (the values it touches) reach
+/// k_split_elements.
+template <class F>
+void split(std::size_t n, std::size_t at, std::size_t elements, const F& f) noexcept {
+  split_if(elements >= k_split_elements, n, at, f);
 }
 
 /// split() at the middle.
