@@ -8,8 +8,10 @@
 //
 //   build/bin/myoflow-bench-adapt --source <extract folder> --target <extract folder>
 //       [--epochs-dann 20] [--epochs-step3 20] [--epochs-supervised 20] [--archs tsd-dnn,convnet] [--threads 1,2]
-//       [--no-torch] [--csv FILE]
-// --csv writes every row (arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s) for
+//       [--rounds 3] [--no-torch] [--csv FILE]
+// --rounds repeats both sides, in turn (ours, PyTorch; then PyTorch, ours; ...), so that each
+// round's ratio compares neighbouring measurements; `myoflow bench adapt` reports the median.
+// --csv writes every row (arch,round,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s) for
 // `myoflow bench adapt`;
 // blas is the BLAS the PyTorch peer ran on ("own" for ours). On the reference BLAS no ratio is printed.
 //
@@ -45,6 +47,7 @@ struct Options {
   int epochs_dann = 20, epochs_step3 = 20, epochs_supervised = 20;
   std::vector<std::string> archs = {"tsd-dnn", "convnet"};
   std::string threads = "1,2";
+  int rounds = 3;
   bool torch = true;
   std::string csv;
 };
@@ -108,6 +111,72 @@ Timing run_ours(const std::string& arch, const adapt::Dataset& source, const ada
   return t;
 }
 
+// One PyTorch side: the script at every thread count of o.threads, one CSV row per thread count.
+// The PyTorch side is the peer as its users run it: the BLAS and oneDNN it used are printed.
+void run_torch(const std::string& arch, const std::string& set, int round, const Options& o, std::string& csv) {
+  runtime::ChildProcess::Options po;
+  // Beside the CSV when there is one (a results folder keeps what PyTorch printed).
+  po.stdout_path = o.csv.empty() ? fmt::format("/tmp/myoflow-bench-adapt-torch-{}.out", round)
+                                 : (std::filesystem::path(o.csv).parent_path() /
+                                    fmt::format("torch-{}-round{}.out", arch, round)).string();
+  po.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
+  const std::string script = std::string(MYOFLOW_SOURCE_DIR) + "/bench/adapt/torch_scadann.py";
+  auto p = runtime::ChildProcess::spawn(
+      {"/usr/bin/python3", script, "--source-x", o.source + "/" + set + ".npy", "--source-y", o.source + "/labels.npy",
+       "--target-x", o.target + "/" + set + ".npy", "--arch", arch, "--epochs-dann", std::to_string(o.epochs_dann),
+       "--epochs-step3", std::to_string(o.epochs_step3), "--epochs-supervised", std::to_string(o.epochs_supervised),
+       "--threads", o.threads},
+      po);
+  const auto code = p.wait(7200);
+  if (!code || *code != 0) {
+    fmt::print("  PyTorch side did not run (is python3-torch installed?); see {}\n", po.stdout_path);
+    return;
+  }
+  std::stringstream ss(runtime::read_file(po.stdout_path));
+  for (std::string line; std::getline(ss, line);) {
+    // One flat JSON object per line; pick the numbers by key.
+    const auto num = [&](const std::string& key) {
+      const auto at = line.find("\"" + key + "\":");
+      return at == std::string::npos ? -1.0 : std::stod(line.substr(at + key.size() + 3));
+    };
+    if (num("total_s") < 0) continue;
+    const auto text = [&](const std::string& key) {
+      auto at = line.find("\"" + key + "\":");
+      if (at == std::string::npos || (at = line.find('"', at + key.size() + 3)) == std::string::npos) return std::string("?");
+      return line.substr(at + 1, line.find('"', at + 1) - at - 1);
+    };
+    const std::string impl = "pytorch " + text("torch");
+    // On Debian's reference BLAS (no OpenBLAS installed) its linear layers are several times
+    // slower, and a ratio against that would flatter us: `myoflow bench adapt` prints none.
+    const std::string blas = text("blas");
+    const bool onednn = line.find("\"mkldnn\": true") != std::string::npos;
+    fmt::print("{:<9} {:>5} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}   BLAS {}{} (built for {}), "
+               "oneDNN {} ({})\n",
+               arch, round, impl, static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"),
+               num("total_s"), static_cast<long>(num("kept")), num("supervised_s"), blas,
+               blas == "reference-blas" ? " (no ratio: apt-get install libopenblas0-pthread)" : "",
+               text("build_blas"), onednn ? "on" : "off", text("build_onednn"));
+    csv += fmt::format("{},{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{:.3f}\n", arch, round, impl,
+                       static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"), num("total_s"),
+                       static_cast<long>(num("kept")), blas, num("supervised_s"));
+  }
+  std::fflush(stdout);
+}
+
+void run_ours_all(const std::string& arch, const adapt::Dataset& source, const adapt::Examples& target, int round,
+                  const Options& o, std::string& csv) {
+  // At each thread count (the results are bit-identical; model/threads.hpp).
+  for (const auto& th : runtime::split_list(o.threads)) {
+    model::set_threads(std::stoi(th));
+    const Timing t = run_ours(arch, source, target, o);
+    fmt::print("{:<9} {:>5} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}\n", arch, round, "myoflow",
+               model::threads(), t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
+    csv += fmt::format("{},{},myoflow,{},{:.3f},{:.3f},{:.3f},{:.3f},{},own,{:.3f}\n", arch, round, model::threads(),
+                       t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,86 +191,37 @@ int main(int argc, char** argv) {
     else if (a == "--epochs-supervised") o.epochs_supervised = std::stoi(next());
     else if (a == "--archs") o.archs = runtime::split_list(next());
     else if (a == "--threads") o.threads = next();
+    else if (a == "--rounds") o.rounds = std::stoi(next());
     else if (a == "--no-torch") o.torch = false;
     else if (a == "--csv") o.csv = next();
     else {
       fmt::print(stderr, "usage: {} --source DIR --target DIR [--epochs-dann N] [--epochs-step3 N] [--epochs-supervised N] "
-                 "[--archs a,b] [--threads 1,2] [--no-torch] [--csv FILE]\n", argv[0]);
+                 "[--archs a,b] [--threads 1,2] [--rounds N] [--no-torch] [--csv FILE]\n", argv[0]);
       return 64;
     }
   }
   try {
     if (o.source.empty() || o.target.empty()) throw Error(Exit::usage, "--source and --target are required");
-    std::string csv = "arch,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s\n";
+    if (o.rounds < 1) throw Error(Exit::usage, "--rounds {}: give at least 1", o.rounds);
+    std::string csv = "arch,round,impl,threads,dann_s,relabel_s,step3_s,total_s,kept,blas,supervised_s\n";
     fmt::print("SCADANN, one session: DANN {} epochs (batch 128), heuristic with look-back, step 3 {} epochs (batch 64); "
-               "apart, supervised training {} epochs (batch 128)\n",
-               o.epochs_dann, o.epochs_step3, o.epochs_supervised);
-    fmt::print("{:<9} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>12}\n", "arch", "impl", "threads", "dann s", "relabel s",
-               "step3 s", "total s", "kept", "supervised s");
+               "apart, supervised training {} epochs (batch 128); {} round(s), the sides in turn\n",
+               o.epochs_dann, o.epochs_step3, o.epochs_supervised, o.rounds);
+    fmt::print("{:<9} {:>5} {:<16} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>12}\n", "arch", "round", "impl", "threads",
+               "dann s", "relabel s", "step3 s", "total s", "kept", "supervised s");
     for (const auto& arch : o.archs) {
       const std::string set = arch == "tsd-dnn" ? "tsd" : "spectrogram";
       // The 3DC gesture ids 0..10 are the class indices.
       const adapt::Dataset source = adapt::read_extracted(o.source, set).data;
       const adapt::Examples target = adapt::read_extracted(o.target, set).data;
-      // Ours at each thread count (the results are bit-identical; model/threads.hpp).
-      Timing ours;
-      for (const auto& th : runtime::split_list(o.threads)) {
-        model::set_threads(std::stoi(th));
-        const Timing t = run_ours(arch, source, target, o);
-        if (ours.total() == 0 || t.total() < ours.total()) ours = t;
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}\n", arch, "myoflow",
-                   model::threads(), t.dann_s, t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
-        csv += fmt::format("{},myoflow,{},{:.3f},{:.3f},{:.3f},{:.3f},{},own,{:.3f}\n", arch, model::threads(), t.dann_s,
-                           t.relabel_s, t.step3_s, t.total(), t.kept, t.supervised_s);
-        std::fflush(stdout);
-      }
-      if (!o.torch) continue;
-      runtime::ChildProcess::Options po;
-      // Beside the CSV when there is one (a results folder keeps what PyTorch printed).
-      po.stdout_path = o.csv.empty() ? "/tmp/myoflow-bench-adapt-torch.out"
-                                     : (std::filesystem::path(o.csv).parent_path() / ("torch-" + arch + ".out")).string();
-      po.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
-      const std::string script = std::string(MYOFLOW_SOURCE_DIR) + "/bench/adapt/torch_scadann.py";
-      auto p = runtime::ChildProcess::spawn(
-          {"/usr/bin/python3", script, "--source-x", o.source + "/" + set + ".npy", "--source-y", o.source + "/labels.npy",
-           "--target-x", o.target + "/" + set + ".npy", "--arch", arch, "--epochs-dann", std::to_string(o.epochs_dann),
-           "--epochs-step3", std::to_string(o.epochs_step3), "--epochs-supervised", std::to_string(o.epochs_supervised),
-           "--threads", o.threads},
-          po);
-      const auto code = p.wait(7200);
-      if (!code || *code != 0) {
-        fmt::print("  PyTorch side did not run (is python3-torch installed?); see {}\n", po.stdout_path);
-        continue;
-      }
-      std::stringstream ss(runtime::read_file(po.stdout_path));
-      for (std::string line; std::getline(ss, line);) {
-        // One flat JSON object per line; pick the numbers by key.
-        const auto num = [&](const std::string& key) {
-          const auto at = line.find("\"" + key + "\":");
-          return at == std::string::npos ? -1.0 : std::stod(line.substr(at + key.size() + 3));
-        };
-        if (num("total_s") < 0) continue;
-        const auto text = [&](const std::string& key) {
-          auto at = line.find("\"" + key + "\":");
-          if (at == std::string::npos || (at = line.find('"', at + key.size() + 3)) == std::string::npos) return std::string("?");
-          return line.substr(at + 1, line.find('"', at + 1) - at - 1);
-        };
-        const std::string impl = "pytorch " + text("torch");
-        // The peer as its users run it: on Debian's reference BLAS (no OpenBLAS installed) its
-        // linear layers are several times slower, and a ratio against that would flatter us.
-        const std::string blas = text("blas");
-        const bool onednn = line.find("\"mkldnn\": true") != std::string::npos;
-        const bool reference_blas = blas == "reference-blas";
-        const std::string ratio = reference_blas ? std::string("no ratio: PyTorch ran on the reference BLAS (apt-get install libopenblas0-pthread)")
-                                                 : fmt::format("PyTorch / best myoflow {:.2f}x", num("total_s") / ours.total());
-        fmt::print("{:<9} {:<16} {:>8} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7} {:>12.2f}   {}; BLAS {} (built for {}), "
-                   "oneDNN {} ({})\n",
-                   arch, impl, static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"),
-                   num("total_s"), static_cast<long>(num("kept")), num("supervised_s"), ratio, blas, text("build_blas"),
-                   onednn ? "on" : "off", text("build_onednn"));
-        csv += fmt::format("{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{:.3f}\n", arch, impl,
-                           static_cast<int>(num("threads")), num("dann_s"), num("relabel_s"), num("step3_s"),
-                           num("total_s"), static_cast<long>(num("kept")), blas, num("supervised_s"));
+      // The sides take turns, and the order flips every round (ours first, then PyTorch first):
+      // this host's speed drifts by up to 2x within minutes, and a drift then lands on both sides
+      // of a round instead of on one side of the run.
+      for (int round = 1; round <= o.rounds; ++round) {
+        const bool ours_first = round % 2 == 1;
+        if (ours_first) run_ours_all(arch, source, target, round, o, csv);
+        if (o.torch) run_torch(arch, set, round, o, csv);
+        if (!ours_first) run_ours_all(arch, source, target, round, o, csv);
       }
     }
     if (!o.csv.empty()) std::ofstream(o.csv) << csv;

@@ -4,6 +4,8 @@
 
 #include "bench_micro.hpp"
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -231,59 +233,102 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
                                    "--threads",      o.quick ? std::string("1") : o.threads,
                                    "--csv",          dir + "/results.csv"};
   if (o.quick || !o.torch) args.push_back("--no-torch");
+  args.insert(args.end(), {"--rounds", std::to_string(o.quick ? 1 : o.rounds)});
   run_executable("myoflow-bench-adapt", args, dir, 4 * 3600);
   const auto rows = read_csv(dir + "/results.csv");
-  // Per network, myoflow's fastest thread count, for the session and for the supervised run.
-  std::map<std::string, double> best_ours, best_sup;
-  for (const auto& r : rows)
-    if (field(r, "impl") == "myoflow") {
-      for (auto [best, key] : {std::pair{&best_ours, "total_s"}, std::pair{&best_sup, "supervised_s"}}) {
-        double& b = (*best)[field(r, "arch")];
-        b = b > 0 ? std::min(b, number(r, key)) : number(r, key);
-      }
-    }
   const int epochs_sup = o.quick ? 1 : o.epochs_supervised;
-  // One training epoch of each kind: the step's time over its fixed epoch count.
   const double epochs_dann = o.quick ? 1 : o.epochs_dann, epochs_step3 = o.quick ? 1 : o.epochs_step3;
+  const auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const std::size_t h = v.size() / 2;
+    return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+  };
+  const auto ours = [](const Row& r) { return field(r, "impl") == "myoflow"; };
+  // A peer on the reference BLAS is not the one its users run: no ratio against it.
+  const auto fair = [](const Row& r) { return field(r, "blas") != "reference-blas"; };
+
+  // Per case (network, implementation, threads), in the order of the run: its rounds.
+  std::vector<std::vector<const Row*>> cases;
+  for (const auto& r : rows) {
+    auto it = std::find_if(cases.begin(), cases.end(), [&](const auto& c) {
+      return field(*c[0], "arch") == field(r, "arch") && field(*c[0], "impl") == field(r, "impl") &&
+             field(*c[0], "threads") == field(r, "threads");
+    });
+    if (it == cases.end()) cases.push_back({&r});
+    else it->push_back(&r);
+  }
+  const auto case_median = [&](const std::vector<const Row*>& c, const std::string& key) {
+    std::vector<double> v;
+    for (const Row* r : c) v.push_back(number(*r, key));
+    return median(v);
+  };
   std::string body = fmt::format(
       "One SCADANN adaptation of one session: DANN for {} epochs (batch 128, the authors' two steps per iteration), the "
       "stability heuristic with look-back, step 3 for {} epochs (batch 64); fixed epoch counts on both sides. Source "
-      "{}, target {} (its labels unread). Per epoch: the step's time over its fixed epoch count. ratio = total / myoflow's best total for that network.\n\n"
-      "| network | implementation | threads | DANN s | relabel s | step 3 s | total s | DANN s per epoch | step 3 s per "
-      "epoch | pseudo-labels kept | ratio | BLAS |\n"
-      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
-      o.quick ? 1 : o.epochs_dann, o.quick ? 1 : o.epochs_step3,
-      o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
-      o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`");
+      "{}, target {} (its labels unread). Both sides ran {} round(s), in turn, the order flipped every round (ours "
+      "first, then PyTorch first), so that a change of this host's speed lands on both sides of a round. Times are "
+      "medians over the rounds; per epoch is the step's median over its fixed epoch count.\n\n"
+      "| network | implementation | threads | rounds | DANN s | relabel s | step 3 s | total s | DANN s per epoch | step 3 "
+      "s per epoch | pseudo-labels kept | supervised s | BLAS |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+      epochs_dann, epochs_step3, o.source.empty() ? "`bundled:?split=train" + cycles + "`" : "`" + source + "`",
+      o.target.empty() ? "`bundled:?split=test" + cycles + "`" : "`" + target + "`", o.quick ? 1 : o.rounds);
   std::vector<plot::BarRow> bars;
-  std::string sup_body = fmt::format(
-      "\n## Supervised training\n\nA fresh network from its seeded initial weights, trained on the labelled source for "
-      "{} epochs (batch 128, fixed count, the same Adam and plateau schedule), timed apart from the session above. "
-      "ratio = time / myoflow's best for that network.\n\n"
-      "| network | implementation | threads | supervised s | s per epoch | ratio |\n|---|---|---:|---:|---:|---:|\n",
-      epochs_sup);
-  for (const auto& r : rows) {
-    // A peer on the reference BLAS is not the one its users run: no ratio against it.
-    const std::string blas = field(r, "blas");
-    const auto ratio_of = [&](double seconds, double best) {
-      return blas == "reference-blas" ? std::string("none: reference BLAS")
-             : best > 0               ? fmt::format("{:.2f}", seconds / best)
-                                      : std::string();
-    };
-    const std::string ratio = ratio_of(number(r, "total_s"), best_ours[field(r, "arch")]);
-    body += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.3f} | {} | {} | {} |\n",
-                        field(r, "arch"), field(r, "impl"), field(r, "threads"), number(r, "dann_s"),
-                        number(r, "relabel_s"), number(r, "step3_s"), number(r, "total_s"),
-                        number(r, "dann_s") / epochs_dann, number(r, "step3_s") / epochs_step3, field(r, "kept"), ratio,
-                        blas);
-    bars.push_back({case_label(r, "arch"),
-                    {number(r, "dann_s") * 1e6, number(r, "step3_s") * 1e6, number(r, "total_s") * 1e6}});
-    const double sup = number(r, "supervised_s");
-    sup_body += fmt::format("| {} | {} | {} | {:.2f} | {:.3f} | {} |\n", field(r, "arch"), field(r, "impl"),
-                            field(r, "threads"), sup, epochs_sup > 0 ? sup / epochs_sup : 0.0,
-                            ratio_of(sup, best_sup[field(r, "arch")]));
+  for (const auto& c : cases) {
+    const Row& r = *c[0];
+    const double dann = case_median(c, "dann_s"), step3 = case_median(c, "step3_s"), total = case_median(c, "total_s");
+    body += fmt::format("| {} | {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.3f} | {} | {:.2f} | {} |\n",
+                        field(r, "arch"), field(r, "impl"), field(r, "threads"), c.size(), dann,
+                        case_median(c, "relabel_s"), step3, total, dann / epochs_dann, step3 / epochs_step3,
+                        field(r, "kept"), case_median(c, "supervised_s"), field(r, "blas"));
+    bars.push_back({case_label(r, "arch"), {dann * 1e6, step3 * 1e6, total * 1e6}});
   }
-  if (epochs_sup > 0) body += sup_body;
+
+  // Per network and round: each side's best thread count, and their ratio. The ratio of a round
+  // compares measurements minutes apart; the median over rounds is the run's figure.
+  std::vector<std::string> archs;
+  for (const auto& r : rows)
+    if (std::find(archs.begin(), archs.end(), field(r, "arch")) == archs.end()) archs.push_back(field(r, "arch"));
+  std::string ratios =
+      "\n## Ratio per round: PyTorch's best over myoflow's best\n\nEach side at its fastest thread count in that "
+      "round. session = the SCADANN session's total; supervised = a fresh network trained on the labelled source for " +
+      std::to_string(epochs_sup) + " epochs (batch 128, fixed count, the same Adam and plateau schedule), timed apart "
+      "from the session.\n\n| network | round | myoflow session s | PyTorch session s | session ratio | myoflow "
+      "supervised s | PyTorch supervised s | supervised ratio |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+  bool any_ratio = false;
+  for (const auto& arch : archs) {
+    std::vector<double> session_ratios, supervised_ratios;
+    std::map<int, std::array<double, 4>> best;  // round -> ours, peer (session), ours, peer (supervised)
+    for (const auto& r : rows) {
+      if (field(r, "arch") != arch || (!ours(r) && !fair(r))) continue;
+      auto& b = best[static_cast<int>(number(r, "round"))];
+      const std::size_t side = ours(r) ? 0 : 1;
+      for (auto [slot, key] : {std::pair{side, "total_s"}, std::pair{side + 2, "supervised_s"}})
+        b[slot] = b[slot] > 0 ? std::min(b[slot], number(r, key)) : number(r, key);
+    }
+    for (const auto& [round, b] : best) {
+      if (b[0] <= 0 || b[1] <= 0) continue;
+      const double session = b[1] / b[0], supervised = b[2] > 0 && b[3] > 0 ? b[3] / b[2] : 0;
+      session_ratios.push_back(session);
+      if (supervised > 0) supervised_ratios.push_back(supervised);
+      ratios += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {} |\n", arch, round, b[0], b[1],
+                            session, b[2], b[3], supervised > 0 ? fmt::format("{:.2f}", supervised) : std::string());
+    }
+    if (session_ratios.empty()) continue;
+    any_ratio = true;
+    const auto range = [&](const std::vector<double>& v) {
+      return v.empty() ? std::string()
+                       : fmt::format("**{:.2f}** ({:.2f}–{:.2f})", median(v), *std::min_element(v.begin(), v.end()),
+                                     *std::max_element(v.begin(), v.end()));
+    };
+    ratios += fmt::format("| {} | median (min–max) | | | {} | | | {} |\n", arch, range(session_ratios),
+                          range(supervised_ratios));
+  }
+  if (any_ratio) body += ratios;
+  else if (std::any_of(rows.begin(), rows.end(), [&](const Row& r) { return !ours(r) && !fair(r); }))
+    body += "\nNo ratio: PyTorch ran on the reference BLAS, not the one its users run (apt-get install "
+            "libopenblas0-pthread).\n";
   finish(dir, "Training and adaptation: one SCADANN session", o.command_line, body, "adapt.svg",
          plot::bar_svg("Time of one SCADANN adaptation", {"DANN", "step 3", "total"}, bars));
   if (o.work_dir.empty()) {  // the bundled extracts were ours alone

@@ -37,6 +37,7 @@ struct BenchAdaptOptions {
   int epochs_supervised = 20;  // a supervised training of a fresh network, timed apart; 0 = none
   std::string archs = "tsd-dnn,convnet";
   std::string threads = "1,2";
+  int rounds = 3;       // both sides in turn, the order flipped every round; medians reported
   bool torch = true;
   std::string out_dir = "results/adapt";
   std::string work_dir;  // extracts and logs; "" = a fresh folder under /tmp

@@ -102,6 +102,8 @@ int main(int argc, char** argv) {
                      "epochs of a supervised training timed apart (0: none)")->capture_default_str();
   ba_cmd->add_option("--archs", ba.archs, "networks: tsd-dnn, convnet")->capture_default_str();
   ba_cmd->add_option("--threads", ba.threads, "thread counts to time")->capture_default_str();
+  ba_cmd->add_option("--rounds", ba.rounds, "rounds of both sides in turn (medians reported)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   ba_cmd->add_flag("!--no-torch", ba.torch, "leave PyTorch out");
   ba_cmd->add_option("--out", ba.out_dir, "results folder")->capture_default_str();
   ba_cmd->add_option("--work-dir", ba.work_dir, "folder for the extracts (default: a new one under /tmp)");
