@@ -124,4 +124,9 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   std::smatch m;
   REQUIRE(std::regex_search(out, m, std::regex(R"(\| served mean - static mean \| ([-+][0-9.]+) \|)")));
   CHECK(std::stod(m[1]) > 0);
+  // Each candidate is listed with what the guard measured on the session, so that another rule
+  // can be scored on the same run.
+  const std::string csv = read_file(dir + "/kanoga-live.csv");
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+,candidate prior_distance,0\.\d{6}\n)")));
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+,true change \(points\),[-+]\d+\.\d\d\n)")));
 }

@@ -8,6 +8,7 @@
 // adapt on trials 1-2, test on 3-4): no calibration, the same method with the same heuristic
 // lengths, and recalibration (the day's labels), as floor, reference and ceiling.
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 
@@ -42,10 +43,15 @@ std::string offline_twin(const std::string& live_method) {
 // over the whole day against that of the model it was judged against (the one serving then).
 struct Judged {
   int subject = 0, day = 0;
+  std::uint64_t version = 0;
   std::string kind;
   bool accepted = false;
   double delta = 0;  // candidate - served, 0..1
+  std::vector<std::string> evidence;  // the values of k_evidence, as the candidate's meta holds them ("" if absent)
 };
+
+// What the guard measured (online_adapter.hpp), served model then candidate, as meta keys.
+constexpr const char* k_evidence[] = {"prior_distance", "entropy", "stability", "agreement", "source_accuracy"};
 
 std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, const std::string& dir) {
   namespace fs = std::filesystem;
@@ -86,9 +92,16 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
     j.day = day;
     j.kind = *kind;
     j.accepted = acc;
+    j.version = c.meta.model_version;
+    for (const char* key : k_evidence)
+      for (const char* side : {"served", "candidate"}) {
+        const std::string* value = c.meta.find_extra(fmt::format("online_{}_{}", side, key));
+        j.evidence.push_back(value ? *value : std::string());
+      }
     j.delta = adapt::evaluate(*a, days[day]).accuracy - adapt::evaluate(*b, days[day]).accuracy;
     out.push_back(j);
   }
+  std::sort(out.begin(), out.end(), [](const Judged& a, const Judged& b) { return a.version < b.version; });
   return out;
 }
 
@@ -239,11 +252,18 @@ int run_kanoga_live(const EvaluateOptions& given) {
                     {"candidates", "accepted", "accepted, losing > 2 points", "rejected", "rejected, gaining > 2 points",
                      "mean change of the accepted (points)"},
                     guard);
+  // Every candidate with what the guard saw, so that another rule can be scored on the same run.
   std::vector<std::pair<std::string, std::vector<std::string>>> each;
-  for (const auto& x : judged)
-    each.emplace_back(fmt::format("subject {} day {}", x.subject, x.day),
-                      std::vector<std::string>{x.kind, x.accepted ? "accepted" : "rejected", fmt::format("{:+.2f}", 100 * x.delta)});
-  report.text_table("kanoga-live: every candidate", {"kind", "verdict", "true change (points)"}, each);
+  std::vector<std::string> columns = {"kind", "verdict", "true change (points)"};
+  for (const char* key : k_evidence)
+    for (const char* side : {"served", "candidate"}) columns.push_back(fmt::format("{} {}", side, key));
+  for (const auto& x : judged) {
+    std::vector<std::string> values = {x.kind, x.accepted ? "accepted" : "rejected",
+                                       fmt::format("{:+.2f}", 100 * x.delta)};
+    values.insert(values.end(), x.evidence.begin(), x.evidence.end());
+    each.emplace_back(fmt::format("subject {} day {} v{}", x.subject, x.day, x.version), std::move(values));
+  }
+  report.text_table("kanoga-live: every candidate", columns, each);
   report.write(o.out_dir, "kanoga-live");
   log::info("kanoga-live: the graphs' logs and dumps are in {}", work);
   return 0;

@@ -16,8 +16,10 @@
 // (weights judged with batch-norm statistics of the source, since each donning has its own) and
 // the target evidence on the held-out windows. The candidate is not published here; the stage
 // does that with the result. Its meta names what it was judged on (extra keys `online_kind`,
-// `online_session`, `online_judged_against`: the version served then), so that a candidate can
-// be scored afterwards against ground truth (myoflow eval kanoga-live).
+// `online_session`, `online_judged_against`: the version served then) and what the guard measured
+// (`online_served_*` and `online_candidate_*`: source accuracy, pseudo-label agreement, and on the
+// session the class-prior distance, entropy and stability), so that a candidate and any other
+// rule can be scored afterwards against ground truth (myoflow eval kanoga-live).
 
 #include <atomic>
 #include <cstdint>
