@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <regex>
+#include <set>
 
 #include "myoflow/runtime/process.hpp"
 
@@ -127,6 +128,14 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   // Each candidate is listed with what the guard measured on the session, so that another rule
   // can be scored on the same run.
   const std::string csv = read_file(dir + "/kanoga-live.csv");
-  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+,candidate prior_distance,0\.\d{6}\n)")));
-  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+,true change \(points\),[-+]\d+\.\d\d\n)")));
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,candidate prior_distance,0\.\d{6}\n)")));
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,true change \(points\),[-+]\d+\.\d\d\n)")));
+  // One row per candidate: a rejected candidate keeps the version the next one gets.
+  std::set<std::string> names;
+  std::size_t candidates = 0;
+  const std::regex kind_row(R"(every candidate,([^,]+),kind,)");
+  for (auto it = std::sregex_iterator(csv.begin(), csv.end(), kind_row); it != std::sregex_iterator(); ++it, ++candidates)
+    names.insert((*it)[1]);
+  CHECK(candidates > 0);
+  CHECK(names.size() == candidates);
 }

@@ -9,6 +9,9 @@
 // lengths, and recalibration (the day's labels), as floor, reference and ceiling.
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string_view>
 #include <filesystem>
 #include <map>
 
@@ -44,6 +47,7 @@ std::string offline_twin(const std::string& live_method) {
 struct Judged {
   int subject = 0, day = 0;
   std::uint64_t version = 0;
+  std::string name;  // its file's stem: v<N> (accepted) or v<N>-<ns> (rejected; N is not consumed)
   std::string kind;
   bool accepted = false;
   double delta = 0;  // candidate - served, 0..1
@@ -93,6 +97,7 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
     j.kind = *kind;
     j.accepted = acc;
     j.version = c.meta.model_version;
+    j.name = std::filesystem::path(path).stem().string();
     for (const char* key : k_evidence)
       for (const char* side : {"served", "candidate"}) {
         const std::string* value = c.meta.find_extra(fmt::format("online_{}_{}", side, key));
@@ -101,7 +106,9 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
     j.delta = adapt::evaluate(*a, days[day]).accuracy - adapt::evaluate(*b, days[day]).accuracy;
     out.push_back(j);
   }
-  std::sort(out.begin(), out.end(), [](const Judged& a, const Judged& b) { return a.version < b.version; });
+  std::sort(out.begin(), out.end(), [](const Judged& a, const Judged& b) {
+    return a.version != b.version ? a.version < b.version : a.name < b.name;
+  });
   return out;
 }
 
@@ -223,14 +230,16 @@ int run_kanoga_live(const EvaluateOptions& given) {
                      {fmt::format("served mean over trials 3-4 - offline {} mean (the same windows)", twin),
                       {fmt::format("{:+.2f}", 100 * (sum[7] - sum[4]))}},
                      {"recalibration mean - served mean", {fmt::format("{:+.2f}", 100 * (sum[5] - sum[1]))}}});
-  // The guard against ground truth.
-  std::vector<std::pair<std::string, std::vector<std::string>>> guard;
-  for (const std::string kind : {"first_response", "adaptation", "all"}) {
+  // The guard against ground truth: a rule's decisions on the candidates it applies to.
+  const std::vector<std::string> guard_columns = {"candidates", "accepted", "accepted, losing > 2 points", "rejected",
+                                                  "rejected, gaining > 2 points", "mean change of the accepted (points)",
+                                                  "sum of the accepted changes (points)"};
+  const auto tally = [&](const auto& applies, const auto& accepts) {
     std::size_t n_acc = 0, n_rej = 0, acc_losing = 0, rej_gaining = 0;
     double acc_delta = 0;
     for (const auto& x : judged) {
-      if (kind != "all" && x.kind != kind) continue;
-      if (x.accepted) {
+      if (!applies(x)) continue;
+      if (accepts(x)) {
         ++n_acc;
         acc_delta += x.delta;
         acc_losing += x.delta < -0.02 ? 1 : 0;
@@ -240,18 +249,48 @@ int run_kanoga_live(const EvaluateOptions& given) {
       }
     }
     const auto pct = [](std::size_t a, std::size_t b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
-    guard.emplace_back(kind, std::vector<std::string>{
-                                 std::to_string(n_acc + n_rej), std::to_string(n_acc),
-                                 fmt::format("{} ({:.0f} %)", acc_losing, pct(acc_losing, n_acc)),
-                                 std::to_string(n_rej),
-                                 fmt::format("{} ({:.0f} %)", rej_gaining, pct(rej_gaining, n_rej)),
-                                 n_acc ? fmt::format("{:+.2f}", 100 * acc_delta / static_cast<double>(n_acc)) : std::string("–")});
-  }
+    return std::vector<std::string>{std::to_string(n_acc + n_rej), std::to_string(n_acc),
+                                    fmt::format("{} ({:.0f} %)", acc_losing, pct(acc_losing, n_acc)), std::to_string(n_rej),
+                                    fmt::format("{} ({:.0f} %)", rej_gaining, pct(rej_gaining, n_rej)),
+                                    n_acc ? fmt::format("{:+.2f}", 100 * acc_delta / static_cast<double>(n_acc)) : std::string("–"),
+                                    fmt::format("{:+.1f}", 100 * acc_delta)};
+  };
+  const auto verdict = [](const Judged& x) { return x.accepted; };
+  std::vector<std::pair<std::string, std::vector<std::string>>> guard;
+  for (const std::string kind : {"first_response", "adaptation", "all"})
+    guard.emplace_back(kind, tally([&](const Judged& x) { return kind == "all" || x.kind == kind; }, verdict));
   report.text_table("kanoga-live: the guard against ground truth (each candidate and the model it was judged against, "
                     "scored over the whole day)",
-                    {"candidates", "accepted", "accepted, losing > 2 points", "rejected", "rejected, gaining > 2 points",
-                     "mean change of the accepted (points)"},
-                    guard);
+                    guard_columns, guard);
+  // Other label-free rules on the same adaptations, each "no worse than the served model" on one
+  // measure. Only approximate: another rule would have served other models, and the later
+  // candidates would have been judged against those.
+  const auto value = [](const Judged& x, const char* key, bool candidate) {
+    for (std::size_t i = 0; i < std::size(k_evidence); ++i)
+      if (std::string_view(k_evidence[i]) == key) {
+        const std::string& v = x.evidence[2 * i + (candidate ? 1 : 0)];
+        return v.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(v);
+      }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto replayable = [&](const Judged& x) {
+    return x.kind == "adaptation" && !std::isnan(value(x, "prior_distance", true));
+  };
+  const auto no_worse = [&](const char* key, bool lower_is_better) {
+    return [&value, key, lower_is_better](const Judged& x) {
+      const double served = value(x, key, false), candidate = value(x, key, true);
+      return lower_is_better ? candidate <= served : candidate >= served;
+    };
+  };
+  report.text_table(
+      "kanoga-live: label-free rules replayed on the adaptations (each against the model serving then)", guard_columns,
+      {{"the stage's verdict (every test)", tally(replayable, verdict)},
+       {"class shares no farther from the prior (the stage's target test alone)",
+        tally(replayable, no_worse("prior_distance", true))},
+       {"mean entropy no higher", tally(replayable, no_worse("entropy", true))},
+       {"share kept by the stability heuristic no lower", tally(replayable, no_worse("stability", false))},
+       {"agreement with the online pseudo-labels no lower", tally(replayable, no_worse("agreement", false))},
+       {"every candidate accepted", tally(replayable, [](const Judged&) { return true; })}});
   // Every candidate with what the guard saw, so that another rule can be scored on the same run.
   std::vector<std::pair<std::string, std::vector<std::string>>> each;
   std::vector<std::string> columns = {"kind", "verdict", "true change (points)"};
@@ -261,7 +300,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
     std::vector<std::string> values = {x.kind, x.accepted ? "accepted" : "rejected",
                                        fmt::format("{:+.2f}", 100 * x.delta)};
     values.insert(values.end(), x.evidence.begin(), x.evidence.end());
-    each.emplace_back(fmt::format("subject {} day {} v{}", x.subject, x.day, x.version), std::move(values));
+    each.emplace_back(fmt::format("subject {} day {} {}", x.subject, x.day, x.name), std::move(values));
   }
   report.text_table("kanoga-live: every candidate", columns, each);
   report.write(o.out_dir, "kanoga-live");
