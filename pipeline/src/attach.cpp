@@ -40,6 +40,7 @@ int attach_web_monitor(const Graph& given, const AttachOptions& o) {
   wo.token = o.web_token;
   WebMonitor web(g, checked, local, o.log_dir.empty() ? g.log_dir : o.log_dir, wo);
   StatusMonitor monitor = StatusMonitor::start(g.dds_domain, dds_stats, "stats", web.watched());
+  web.serve();  // after the fork (web_monitor.hpp)
   log::info("web monitor of graph {}: {}#token={} (the page is read-only; its \"adapt now\" needs the token: "
             "Authorization: Bearer {}); Ctrl-C ends it", g.name, web.url(), web.token(), web.token());
   std::signal(SIGINT, on_stop);

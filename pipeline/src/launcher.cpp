@@ -324,6 +324,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     }
   };
   start_monitor();
+  if (web) web->serve();  // after the fork (web_monitor.hpp)
   std::vector<Running> nodes;
   std::uint16_t next_id = 1;
   for (const Node* n : start_order(g, checked)) {  // stage ids are unique across all hosts of the graph

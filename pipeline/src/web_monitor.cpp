@@ -503,7 +503,10 @@ WebMonitor::WebMonitor(const Graph& g, const CheckResult& checked, const std::ve
   s.opt.port = port;
   if (on_loopback)
     for (const char* h : {"127.0.0.1", "localhost", "[::1]"}) s.allowed_hosts.push_back(fmt::format("{}:{}", h, port));
-  s.thread = std::thread([this] { s_->server->listen_after_bind(); });
+}
+
+void WebMonitor::serve() {
+  if (!s_->thread.joinable()) s_->thread = std::thread([this] { s_->server->listen_after_bind(); });
 }
 
 WebMonitor::~WebMonitor() { stop(); }

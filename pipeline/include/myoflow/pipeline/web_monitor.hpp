@@ -42,11 +42,15 @@ WebOptions parse_web_address(const std::string& text);
 
 class WebMonitor {
  public:
-  /// Binds and serves on a thread of its own. `local` are the nodes this process runs (a
-  /// multi-host graph: this host's); log_dir holds their <node>.log. Throws Error(unavailable)
-  /// naming the address if it cannot bind.
+  /// Binds; serve() starts answering. `local` are the nodes this process runs (a multi-host
+  /// graph: this host's); log_dir holds their <node>.log. Throws Error(unavailable) naming the
+  /// address if it cannot bind.
   WebMonitor(const Graph& g, const CheckResult& checked, const std::vector<const Node*>& local, std::string log_dir,
              WebOptions o);
+  /// Serves on threads of its own. Call it after StatusMonitor::start(): that forks, and a child
+  /// forked from a process with threads can inherit a lock one of them held (under ASan, the
+  /// child's iceoryx keep-alive stalled and RouDi dropped it).
+  void serve();
   ~WebMonitor();
   WebMonitor(const WebMonitor&) = delete;
   WebMonitor& operator=(const WebMonitor&) = delete;
