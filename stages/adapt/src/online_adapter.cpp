@@ -183,18 +183,18 @@ void OnlineAdapter::work(OnlineJob job) {
     // What the guard saw, beside the verdict, so that any rule can be replayed afterwards
     // against ground truth (myoflow eval kanoga-live prints them per candidate).
     const auto number = [](double x) { return fmt::format("{:.6f}", x); };
-    meta.extra.insert(meta.extra.end(), {{"online_served_source_accuracy", number(m.current_source_accuracy)},
-                                         {"online_candidate_source_accuracy", number(m.candidate_source_accuracy)},
-                                         {"online_served_agreement", number(m.current_agreement)},
-                                         {"online_candidate_agreement", number(m.agreement)}});
+    auto& extra = r.candidate.meta.extra;
+    extra.insert(extra.end(), {{"online_served_source_accuracy", number(m.current_source_accuracy)},
+                               {"online_candidate_source_accuracy", number(m.candidate_source_accuracy)},
+                               {"online_served_agreement", number(m.current_agreement)},
+                               {"online_candidate_agreement", number(m.agreement)}});
     if (m.target)
-      meta.extra.insert(meta.extra.end(), {{"online_served_prior_distance", number(m.served_target.prior_distance)},
-                                           {"online_candidate_prior_distance", number(m.candidate_target.prior_distance)},
-                                           {"online_served_entropy", number(m.served_target.entropy)},
-                                           {"online_candidate_entropy", number(m.candidate_target.entropy)},
-                                           {"online_served_stability", number(m.served_target.stability)},
-                                           {"online_candidate_stability", number(m.candidate_target.stability)}});
-    r.candidate.meta.extra = meta.extra;
+      extra.insert(extra.end(), {{"online_served_prior_distance", number(m.served_target.prior_distance)},
+                                 {"online_candidate_prior_distance", number(m.candidate_target.prior_distance)},
+                                 {"online_served_entropy", number(m.served_target.entropy)},
+                                 {"online_candidate_entropy", number(m.candidate_target.entropy)},
+                                 {"online_served_stability", number(m.served_target.stability)},
+                                 {"online_candidate_stability", number(m.candidate_target.stability)}});
   } catch (const Aborted&) {
     r.failed = true;
     r.error = "stopped";
