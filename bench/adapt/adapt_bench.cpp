@@ -116,7 +116,7 @@ Timing run_ours(const std::string& arch, const adapt::Dataset& source, const ada
 void run_torch(const std::string& arch, const std::string& set, int round, const Options& o, std::string& csv) {
   runtime::ChildProcess::Options po;
   // Beside the CSV when there is one (a results folder keeps what PyTorch printed).
-  po.stdout_path = o.csv.empty() ? fmt::format("/tmp/myoflow-bench-adapt-torch-{}.out", round)
+  po.stdout_path = o.csv.empty() ? fmt::format("/tmp/myoflow-bench-adapt-torch-{}-round{}.out", arch, round)
                                  : (std::filesystem::path(o.csv).parent_path() /
                                     fmt::format("torch-{}-round{}.out", arch, round)).string();
   po.env = {{"LD_LIBRARY_PATH", "/usr/lib/x86_64-linux-gnu/openblas-pthread"}};
