@@ -156,6 +156,17 @@ void Node::end_marker_lost() {
              "own timeout");
 }
 
+void Node::await_end_subscriber(const std::function<bool()>& connected) {
+  const double w = params_.has("wait_for_subscribers_s") ? params_.real("wait_for_subscribers_s") : 0;
+  if (w <= 0) return;
+  const std::string out = params_.has("out") ? params_.str("out") : "out";
+  log::info("end of stream: no subscriber on '{}' (one restarting?): waiting up to {} s for one", out, w);
+  if (await(connected, w))
+    log::info("end of stream: a subscriber on '{}' is back", out);
+  else
+    log::warn("end of stream: still no subscriber on '{}' after {} s: the marker reaches no one", out, w);
+}
+
 std::int64_t Node::uptime_ns() const noexcept { return now_ns() - start_ns_; }
 
 void Node::stop() noexcept {

@@ -132,7 +132,8 @@ std::string value_problem(const ParamSpec& s, std::string_view v) {
 
 ParamSpec wait_for_subscribers_param() {
   return ParamSpec::real("wait_for_subscribers_s", 0, Range::at_least(0),
-                         "before reporting ready, wait this long for a subscriber on out");
+                         "before reporting ready (and before the end of stream, if none is connected), wait this "
+                         "long for a subscriber on out");
 }
 
 std::vector<ParamSpec> port_params(std::string_view prefix, std::string_view default_topic,

@@ -46,7 +46,9 @@ std::vector<ParamSpec> specs() {
       ParamSpec::real("block_ms", 10, Range::above(0), "milliseconds of samples per block (at most 64 samples)"),
       {"pace", "realtime", "realtime, fast, or x<factor>"},
       ParamSpec::integer("stream_id", 1, Range::closed(0, 4294967295.0), "id of this stream in every header"),
-      ParamSpec::real("wait_for_subscribers_s", 10, Range::at_least(0), "wait this long for a subscriber before the first block"),
+      ParamSpec::real("wait_for_subscribers_s", 10, Range::at_least(0),
+                      "wait this long for a subscriber before the first block (and before the end of stream, if "
+                      "none is connected)"),
       ParamSpec::choice("session_ids", "keep",
                         {{"keep", "each block names its recording's session"},
                          {"none", "every block says session 0, as an armband that does not know it was put back on "

@@ -83,6 +83,35 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
   CHECK(processes("iox-roudi").empty());
 }
 
+TEST_CASE("a filter killed so that its respawn comes after the source's end still gets the end of stream, and the graph ends") {
+  // The launcher is held (SIGSTOP) from the kill until ingest reaches its end: the respawned
+  // filter subscribes after the last block went by. Ingest holds its end-of-stream marker until a
+  // subscriber is back (wait_for_subscribers_s), so the marker reaches the new filter and goes on
+  // to the sink; without that wait the new filter waited for an end that had gone to no one.
+  const std::string dir = fresh_dir("fault-stage-kill-late");
+  Launch l(dir, write_graph(dir, "stage-kill-late", graph), {});
+  REQUIRE_MESSAGE(l.wait_ready("ingest"), text_of(l.log));
+  REQUIRE_MESSAGE(wait_for_text(l.work + "/sink.log", " msg/s", 30), l.node_log("sink"));
+  const pid_t filter = pid_of("myoflow-filter");
+  REQUIRE(filter > 0);
+  ::kill(l.process.pid(), SIGSTOP);
+  ::kill(filter, SIGKILL);
+  const bool held = wait_for_text(l.work + "/ingest.log", "end of stream: no subscriber on 'raw'", 60);
+  ::kill(l.process.pid(), SIGCONT);
+  REQUIRE_MESSAGE(held, l.node_log("ingest"));
+
+  const auto code = l.process.wait(120);
+  REQUIRE_MESSAGE(code.has_value(), text_of(l.log) << l.node_log("filter") << l.node_log("ingest"));
+  REQUIRE_MESSAGE(*code == 0, text_of(l.log));
+  CHECK(text_of(l.log).find("filter exited with 137: respawn 1") != std::string::npos);
+  const std::string ingest = l.node_log("ingest");
+  CHECK(ingest.find("end of stream: a subscriber on 'raw' is back") != std::string::npos);
+  CHECK(match(ingest, R"(published \d+ blocks of (\d+) recordings)") == "11");
+  CHECK(l.node_out("sink").find("stopped before end of stream") == std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(processes("myoflow").empty());
+}
+
 TEST_CASE("on a blocking edge a killed subscriber does not hold its publisher for good and the stream goes on to its end") {
   // The raw edge lossless (overflow: block), as in selfcal.yaml: the killed filter's full queue
   // holds ingest until RouDi's monitoring removes the dead process; then ingest goes on.

@@ -74,13 +74,17 @@ class Node {
   void stop() noexcept;
   /// Waits up to timeout_ns for input; publishes StageStats when one is due.
   void wait(std::int64_t timeout_ns = 100'000'000);
-  /// Ends this stage's stream on `out`, then stops the loop: a chunk is loaned (asked for again
+  /// Ends this stage's stream on `out`, then stops the loop. A stage that waits for a subscriber
+  /// before it starts (`wait_for_subscribers_s`) first waits as long for one if none is connected:
+  /// a marker published to no one is lost, and a subscriber respawned meanwhile would wait for it
+  /// for ever. Then a chunk is loaned (asked for again
   /// for up to a second, since a full pool frees as subscribers release chunks), `fill(T&)`
   /// writes the marker's payload (its header is `fill`'s to continue), the end-of-stream flag is
   /// set and it is published. Without a chunk the marker is lost and logged, and the stage still
   /// ends: downstream then ends by its own timeout rather than wait for a stream that is over.
   /// Returns whether the marker went out.
   template <msg::Topic T, class Fill> bool end_stream(Publisher<T>& out, Fill&& fill) {
+    if (!out.has_subscribers()) await_end_subscriber([&] { return out.has_subscribers(); });
     Loan<T> m = out.loan();
     for (int i = 0; !m && i < 100 && running(); ++i) {
       wait(10'000'000);
@@ -106,6 +110,7 @@ class Node {
   };
   void publish_stats(std::uint32_t state);
   void end_marker_lost();
+  void await_end_subscriber(const std::function<bool()>& connected);
   bool await(const std::function<bool()>& condition, double timeout_s);
   void warn_no_subscriber(double waited_s) const;
 

@@ -97,6 +97,7 @@ class Params {
   ///   choice <key> <name> <description>
   static std::string describe(const std::vector<ParamSpec>& specs);
 
+  bool has(std::string_view key) const noexcept { return values_.find(key) != values_.end(); }  // declared
   const std::string& str(std::string_view key) const;
   std::int64_t integer(std::string_view key) const;      // throws Error(usage) if not an integer
   double real(std::string_view key) const;               // throws Error(usage) if not a number
