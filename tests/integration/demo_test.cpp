@@ -129,6 +129,7 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   // can be scored on the same run.
   const std::string csv = read_file(dir + "/kanoga-live.csv");
   CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,candidate prior_distance,0\.\d{6}\n)")));
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,prior_floor,0\.\d{6}\n)")));
   CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,true change \(points\),[-+]\d+\.\d\d\n)")));
   // One row per candidate: a rejected candidate keeps the version the next one gets.
   std::set<std::string> names;

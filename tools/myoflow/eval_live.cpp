@@ -52,6 +52,7 @@ struct Judged {
   bool accepted = false;
   double delta = 0;  // candidate - served, 0..1
   std::vector<std::string> evidence;  // the values of k_evidence, as the candidate's meta holds them ("" if absent)
+  std::string prior_floor;            // online_prior_floor ("" if absent: a store written before it)
 };
 
 // What the guard measured (online_adapter.hpp), served model then candidate, as meta keys.
@@ -103,6 +104,7 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
         const std::string* value = c.meta.find_extra(fmt::format("online_{}_{}", side, key));
         j.evidence.push_back(value ? *value : std::string());
       }
+    if (const std::string* f = c.meta.find_extra("online_prior_floor")) j.prior_floor = *f;
     j.delta = adapt::evaluate(*a, days[day]).accuracy - adapt::evaluate(*b, days[day]).accuracy;
     out.push_back(j);
   }
@@ -282,11 +284,19 @@ int run_kanoga_live(const EvaluateOptions& given) {
       return lower_is_better ? candidate <= served : candidate >= served;
     };
   };
+  // The stage's class-share test: distances below the floor (what a model that is always right
+  // shows on as many windows) count as equal.
+  const auto shares_test = [&value](const Judged& x) {
+    const double floor = x.prior_floor.empty() ? 0.0 : std::stod(x.prior_floor);
+    return std::max(value(x, "prior_distance", true), floor) <= std::max(value(x, "prior_distance", false), floor);
+  };
   report.text_table(
       "kanoga-live: label-free rules replayed on the adaptations (each against the model serving then)", guard_columns,
       {{"the stage's verdict (every test)", tally(replayable, verdict)},
-       {"class shares no farther from the prior (the stage's target test alone)",
-        tally(replayable, no_worse("prior_distance", true))},
+       {"class shares no farther from the prior than the served model's, or both within the calibration's floor (the "
+        "stage's target test alone)",
+        tally(replayable, shares_test)},
+       {"class shares no farther from the prior, without the floor", tally(replayable, no_worse("prior_distance", true))},
        {"mean entropy no higher", tally(replayable, no_worse("entropy", true))},
        {"share kept by the stability heuristic no lower", tally(replayable, no_worse("stability", false))},
        {"agreement with the online pseudo-labels no lower", tally(replayable, no_worse("agreement", false))},
@@ -296,10 +306,12 @@ int run_kanoga_live(const EvaluateOptions& given) {
   std::vector<std::string> columns = {"kind", "verdict", "true change (points)"};
   for (const char* key : k_evidence)
     for (const char* side : {"served", "candidate"}) columns.push_back(fmt::format("{} {}", side, key));
+  columns.push_back("prior_floor");
   for (const auto& x : judged) {
     std::vector<std::string> values = {x.kind, x.accepted ? "accepted" : "rejected",
                                        fmt::format("{:+.2f}", 100 * x.delta)};
     values.insert(values.end(), x.evidence.begin(), x.evidence.end());
+    values.push_back(x.prior_floor);
     each.emplace_back(fmt::format("subject {} day {} {}", x.subject, x.day, x.name), std::move(values));
   }
   report.text_table("kanoga-live: every candidate", columns, each);

@@ -73,10 +73,12 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       failed.push_back(fmt::format("on the {} held-out windows of the session the heuristic keeps {:.2f} % of its "
                                    "predictions against {:.2f} % of the served model's (at most {:.2f} points less allowed)",
                                    b.windows, 100 * b.stability, 100 * a.stability, 100 * cfg.max_stability_drop));
-    if (b.prior_distance > a.prior_distance + cfg.max_prior_increase)
+    // Below the floor a distance says nothing: a model that is always right would be as far.
+    if (std::max(b.prior_distance, m.prior_floor) > std::max(a.prior_distance, m.prior_floor) + cfg.max_prior_increase)
       failed.push_back(fmt::format("its predicted class shares over the session so far are {:.3f} from the calibration "
-                                   "prior against {:.3f} for the served model (at most {:.3f} more allowed)",
-                                   b.prior_distance, a.prior_distance, cfg.max_prior_increase));
+                                   "prior against {:.3f} for the served model (at most {:.3f} more allowed; as many "
+                                   "calibration windows lie {:.3f} from it)",
+                                   b.prior_distance, a.prior_distance, cfg.max_prior_increase, m.prior_floor));
   }
   const bool enough = m.pseudo_kept >= std::max<std::size_t>(cfg.min_pseudo, 1);
   if (enough && m.agreement < cfg.min_agreement)
@@ -97,10 +99,11 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
   const std::string numbers_all =
       m.target ? numbers + fmt::format("; held-out session windows {}: kept by the heuristic {:.2f} % -> {:.2f} %, "
-                                       "distance to the class prior (session so far) {:.3f} -> {:.3f}, entropy {:.3f} -> {:.3f}",
+                                       "distance to the class prior (session so far) {:.3f} -> {:.3f} (floor {:.3f}), "
+                                       "entropy {:.3f} -> {:.3f}",
                                        m.candidate_target.windows, 100 * m.served_target.stability,
                                        100 * m.candidate_target.stability, m.served_target.prior_distance,
-                                       m.candidate_target.prior_distance, m.served_target.entropy,
+                                       m.candidate_target.prior_distance, m.prior_floor, m.served_target.entropy,
                                        m.candidate_target.entropy)
                : numbers;
   if (v.accepted) {
@@ -147,6 +150,30 @@ TargetEvidence measure_target(model::Network& net, const Examples& windows, cons
   t.stability = static_cast<double>(std::count_if(kept.begin(), kept.end(), [](std::int32_t v) { return v >= 0; })) /
                 static_cast<double>(n);
   return t;
+}
+
+double prior_distance_floor(std::span<const std::int32_t> labels, std::span<const double> prior, std::size_t n) {
+  const std::size_t k = prior.size(), total = labels.size();
+  if (n == 0 || n >= total || k == 0) return 0.0;
+  // Class counts of the sliding run of n windows, moved one window at a time.
+  std::vector<double> count(k, 0.0);
+  const auto add = [&](std::int32_t y, double w) {
+    if (y >= 0 && static_cast<std::size_t>(y) < k) count[static_cast<std::size_t>(y)] += w;
+  };
+  for (std::size_t i = 0; i < n; ++i) add(labels[i], 1.0);
+  std::vector<double> distance;
+  distance.reserve(total - n + 1);
+  for (std::size_t s = 0;; ++s) {
+    double d = 0;
+    for (std::size_t c = 0; c < k; ++c) d += 0.5 * std::abs(count[c] / static_cast<double>(n) - prior[c]);
+    distance.push_back(d);
+    if (s + n == total) break;
+    add(labels[s], -1.0);
+    add(labels[s + n], 1.0);
+  }
+  const auto mid = distance.begin() + static_cast<std::ptrdiff_t>(distance.size() / 2);
+  std::nth_element(distance.begin(), mid, distance.end());
+  return *mid;
 }
 
 std::vector<double> class_prior(const Dataset& d, std::size_t classes) {

@@ -175,6 +175,7 @@ void OnlineAdapter::work(OnlineJob job) {
       m.candidate_target = measure_target(*net, job.held_out, cfg_.evidence, prior_);
       m.served_target.prior_distance = measure_target(*served, all, cfg_.evidence, prior_).prior_distance;
       m.candidate_target.prior_distance = measure_target(*net, all, cfg_.evidence, prior_).prior_distance;
+      m.prior_floor = prior_distance_floor(cfg_.calibration_labels, prior_, all.size());
       m.served_target.argmax.clear();
       m.candidate_target.argmax.clear();
     }
@@ -191,6 +192,7 @@ void OnlineAdapter::work(OnlineJob job) {
     if (m.target)
       extra.insert(extra.end(), {{"online_served_prior_distance", number(m.served_target.prior_distance)},
                                  {"online_candidate_prior_distance", number(m.candidate_target.prior_distance)},
+                                 {"online_prior_floor", number(m.prior_floor)},
                                  {"online_served_entropy", number(m.served_target.entropy)},
                                  {"online_candidate_entropy", number(m.candidate_target.entropy)},
                                  {"online_served_stability", number(m.served_target.stability)},

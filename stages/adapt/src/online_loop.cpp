@@ -332,6 +332,7 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
               "({} classes x a median hold of {:.1f} s in the calibration session)",
               oc.prior_windows, s.classes.size(), holds.hold * hop_s);
   }
+  oc.calibration_labels = source.y;
   oc.window_s = calibration.meta.window_ms > 0 ? calibration.meta.window_ms / 1e3 : hop_s;
   if (oc.method.starts_with("scadann-bn") || oc.method.starts_with("scadann-cal")) {
     // The heuristic's lengths from the calibration session and its model (heuristic_rule.hpp),

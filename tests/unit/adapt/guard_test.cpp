@@ -277,3 +277,35 @@ TEST_CASE("adapt guard target evidence: a model that holds its predictions and t
   CHECK(w.reason.find("heuristic keeps") != std::string::npos);
   CHECK_THROWS_AS(measure_target(net, session, heuristic, std::vector<double>{1.0}), Error);
 }
+
+TEST_CASE("adapt guard prior floor: a short run of a stream of holds lies far from the prior, the whole stream not at all") {
+  // Four classes held for 5 windows each, twice through: 40 windows, uniform prior.
+  std::vector<std::int32_t> labels;
+  for (int cycle = 0; cycle < 2; ++cycle)
+    for (std::int32_t c = 0; c < 4; ++c) labels.insert(labels.end(), 5, c);
+  const std::vector<double> prior(4, 0.25);
+  // 5 windows: one class (0.75 from uniform) or two (0.5 or 0.55).
+  CHECK(prior_distance_floor(labels, prior, 5) >= 0.5);
+  CHECK(prior_distance_floor(labels, prior, 5) <= 0.75);
+  // 20 windows, one cycle: every class in every run is one hold, whatever the start.
+  CHECK(prior_distance_floor(labels, prior, 20) == doctest::Approx(0.0));
+  CHECK(prior_distance_floor(labels, prior, 10) > prior_distance_floor(labels, prior, 15));
+  CHECK(prior_distance_floor(labels, prior, 40) == 0.0);  // the whole session: nothing to compare
+  CHECK(prior_distance_floor({}, prior, 10) == 0.0);
+
+  // In the guard: both models within the floor count as equal; a candidate beyond it and
+  // beyond the served model is refused.
+  GuardMeasures m;
+  m.current_source_accuracy = m.candidate_source_accuracy = 0.9;
+  m.target = true;
+  m.served_target.prior_distance = 0.10;
+  m.candidate_target.prior_distance = 0.25;
+  m.served_target.stability = m.candidate_target.stability = 1.0;
+  CHECK_FALSE(judge(GuardConfig{}, m).accepted);  // no floor: farther than the served model
+  m.prior_floor = 0.30;
+  CHECK(judge(GuardConfig{}, m).accepted);        // both within what a right model would show
+  m.candidate_target.prior_distance = 0.35;
+  const auto v = judge(GuardConfig{}, m);
+  CHECK_FALSE(v.accepted);                        // beyond the floor and the served model
+  CHECK(v.reason.find("calibration windows lie 0.300") != std::string::npos);
+}

@@ -63,6 +63,13 @@ TargetEvidence measure_target(model::Network& net, const Examples& windows, cons
 /// Class shares of labelled windows (the calibration prior), one per class.
 std::vector<double> class_prior(const Dataset& d, std::size_t classes);
 
+/// How far from `prior` the true class shares of n consecutive windows lie in a stream like the
+/// calibration session (`labels`, in time order): the median total variation over every run of
+/// n of its windows. A few seconds hold only a few gestures, so even a classifier that is always
+/// right predicts shares this far from the prior; the guard counts distances below it as equal.
+/// 0 when n reaches the session's length (or labels is empty).
+double prior_distance_floor(std::span<const std::int32_t> labels, std::span<const double> prior, std::size_t n);
+
 /// What the guard looks at; measure_guard() fills it from two networks.
 struct GuardMeasures {
   double start_source_accuracy = -1;  // the starting (calibration) model's; < 0: not known, not used
@@ -76,6 +83,7 @@ struct GuardMeasures {
   bool finite = true;
   bool target = false;                       // the target evidence below was measured
   TargetEvidence served_target, candidate_target;
+  double prior_floor = 0;  // prior_distance_floor() for the windows the shares were taken over
 };
 
 struct GuardVerdict {

@@ -59,6 +59,9 @@ struct OnlineConfig {
   // from the calibration's to the session's (0: all the way, plain AdaBN). The stage sets it to
   // one cycle of the calibration session through its gestures (classes x median hold).
   double prior_windows = 0;
+  // The calibration session's labels in time order: how far from the prior a run of n windows
+  // truly lies (prior_distance_floor), below which the guard's class-share test sees no difference.
+  std::vector<std::int32_t> calibration_labels;
   bool target_bn = true;  // re-estimate a trained candidate's batch-norm statistics on the session
 };
 
