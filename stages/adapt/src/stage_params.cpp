@@ -88,7 +88,7 @@ std::vector<ParamSpec> stage_params() {
                       "this below the served model's (1: measured, not used; docs/selfcal.md)"),
       ParamSpec::real("guard_max_prior_increase", 0, Range::closed(0, 1),
                       "and the distance of the predicted class shares to the calibration prior (total variation) may "
-                      "grow by at most this"),
+                      "grow by at most this (distances below the calibration's floor count as equal)"),
       ParamSpec::real("guard_val_fraction", 0.1, Range::open(0, 1),
                       "share of the source held out (never trained on) for the guard"),
       ParamSpec::real("threshold", 0.65, Range::open(0, 1),
