@@ -73,13 +73,17 @@ void run(Node& node) {
     node.wait();
     while (auto u = updates.take()) {
       std::string why;
-      const std::span<const std::uint8_t> payload = model::update_payload(*u, why);
+      const std::span<const std::uint8_t> payload = model::update_bytes(*u, why);
       if (payload.empty()) {
         ++bad_updates;
         log::error("rejected ModelUpdate v{} of {} bytes: {}", u->version, u->byte_length, why);
         continue;
       }
-      worker.submit(std::vector<std::uint8_t>(payload.begin(), payload.end()), u->version);  // a copy, off the window path
+      // Only the copy out of the chunk happens here, into a buffer of the worker's; the CRC, the
+      // parse and the build are the worker's.
+      std::vector<std::uint8_t> bytes = worker.buffer();
+      bytes.assign(payload.begin(), payload.end());
+      worker.submit(std::move(bytes), u->version, u->crc32);
     }
     while (auto f = in.take()) {
       const bool last = msg::is_end_of_stream(f->hdr);

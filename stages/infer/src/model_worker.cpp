@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "myoflow/model/model_file.hpp"
+#include "myoflow/model/update.hpp"
 #include "myoflow/runtime/error.hpp"
 #include "myoflow/runtime/log.hpp"
 
@@ -21,10 +22,18 @@ ModelWorker::~ModelWorker() {
   thread_.join();
 }
 
-void ModelWorker::submit(std::vector<std::uint8_t> bytes, std::uint64_t version) {
+std::vector<std::uint8_t> ModelWorker::buffer() {
+  std::lock_guard lock(m_);
+  std::vector<std::uint8_t> b = std::move(spare_);
+  spare_ = {};
+  b.clear();  // keeps its capacity
+  return b;
+}
+
+void ModelWorker::submit(std::vector<std::uint8_t> bytes, std::uint64_t version, std::uint32_t crc32) {
   {
     std::lock_guard lock(m_);
-    jobs_.push_back({std::move(bytes), version});
+    jobs_.push_back({std::move(bytes), version, crc32});
   }
   cv_.notify_all();
 }
@@ -61,6 +70,8 @@ void ModelWorker::loop() {
     std::unique_ptr<model::Classifier> c;
     try {
       const std::string origin = fmt::format("ModelUpdate v{}", job.version);
+      if (!model::payload_intact(job.bytes, job.crc32))
+        throw Error(Exit::data, "{} of {} bytes: its CRC does not match", origin, job.bytes.size());
       auto file = model::parse(job.bytes, origin);
       c = model::make_classifier(file);
       if (c->n_inputs() != n_inputs_ || file.meta.feature_set != feature_set_ || c->n_classes() != n_classes_)
@@ -77,6 +88,7 @@ void ModelWorker::loop() {
       c.reset();
     }
     lock.lock();
+    if (job.bytes.capacity() > spare_.capacity()) spare_ = std::move(job.bytes);
     if (c) ready_ = std::move(c);
     building_ = false;
     cv_.notify_all();

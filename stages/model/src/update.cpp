@@ -18,18 +18,18 @@ void fill_update(msg::ModelUpdate& u, std::span<const std::uint8_t> bytes, std::
   u.reserved = 0;
 }
 
-std::span<const std::uint8_t> update_payload(const msg::ModelUpdate& u, std::string& why) {
+std::span<const std::uint8_t> update_bytes(const msg::ModelUpdate& u, std::string& why) {
   const std::size_t n = u.byte_length;
   if (n == 0 || n > sizeof u.payload) {
-    why = n == 0 ? "no payload" : "a length past the payload, CRC not checked";
-    return {};
-  }
-  if (runtime::crc32_ieee(0, u.payload, n) != u.crc32) {
-    why = "its CRC does not match";
+    why = n == 0 ? "no payload" : "a length past the payload";
     return {};
   }
   why.clear();
   return {u.payload, n};
+}
+
+bool payload_intact(std::span<const std::uint8_t> bytes, std::uint32_t crc32) {
+  return runtime::crc32_ieee(0, bytes.data(), bytes.size()) == crc32;
 }
 
 }  // namespace myoflow::model

@@ -1,5 +1,6 @@
 // The infer stage's library: the decision post-processing (infer/decision.hpp) and the swap
-// rules of ModelWorker (infer/model_worker.hpp), on real model files.
+// rules of ModelWorker (infer/model_worker.hpp), on real model files, with the CRC each update
+// carries.
 
 #include <doctest/doctest.h>
 
@@ -12,6 +13,7 @@
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/model_file.hpp"
 #include "myoflow/model/tsd_dnn.hpp"
+#include "myoflow/runtime/crc32.hpp"
 #include "myoflow/runtime/error.hpp"
 
 using namespace myoflow;
@@ -31,9 +33,13 @@ std::vector<std::uint8_t> model_bytes(std::uint64_t version, std::size_t inputs 
   return model::serialize(model::to_model_file(net, meta));
 }
 
-// Submits one update and waits for the worker's answer: the model it readied, or nullptr.
+std::uint32_t crc_of(const std::vector<std::uint8_t>& b) { return runtime::crc32_ieee(0, b.data(), b.size()); }
+
+// Submits one update, with the CRC its sender computed, and waits for the worker's answer: the
+// model it readied, or nullptr.
 std::unique_ptr<model::Classifier> offer(infer::ModelWorker& w, std::vector<std::uint8_t> bytes, std::uint64_t v) {
-  w.submit(std::move(bytes), v);
+  const std::uint32_t crc = crc_of(bytes);
+  w.submit(std::move(bytes), v, crc);
   w.drain();
   return w.ready();
 }
@@ -92,13 +98,37 @@ TEST_CASE("a model update swaps in only if it parses, fits the served layout and
 
 TEST_CASE("of several updates waiting, the newest accepted one is what swaps in") {
   infer::ModelWorker w(6, 3, "td", 1);
-  w.submit(model_bytes(2), 2);
-  w.submit(model_bytes(3), 3);
+  w.submit(model_bytes(2), 2, crc_of(model_bytes(2)));
+  w.submit(model_bytes(3), 3, crc_of(model_bytes(3)));
   w.drain();
   auto c = w.ready();
   REQUIRE(c != nullptr);
   CHECK(c->meta().model_version == 3);
   CHECK(w.ready() == nullptr);
+}
+
+TEST_CASE("an update whose bytes do not match its CRC is refused, and the worker's buffers are reused") {
+  infer::ModelWorker w(6, 3, "td", 1);
+  std::vector<std::uint8_t> bytes = model_bytes(2);
+  const std::uint32_t crc = crc_of(bytes);
+  bytes[bytes.size() / 2] ^= 0x01;  // flipped after the sender's CRC
+  w.submit(std::move(bytes), 2, crc);
+  w.drain();
+  CHECK(w.ready() == nullptr);
+  CHECK(w.rejected() == 1);
+  // The bytes of the refused update come back as the next buffer: the window path copies the
+  // next update into it without allocating.
+  std::vector<std::uint8_t> b = w.buffer();
+  CHECK(b.empty());
+  CHECK(b.capacity() >= model_bytes(2).size());
+  const std::vector<std::uint8_t> good = model_bytes(2);
+  const std::uint8_t* storage = b.data();
+  b.assign(good.begin(), good.end());
+  CHECK(b.data() == storage);
+  w.submit(std::move(b), 2, crc_of(good));
+  w.drain();
+  CHECK(w.ready() != nullptr);
+  CHECK(w.buffer().capacity() >= good.size());
 }
 
 }  // TEST_SUITE

@@ -1,6 +1,7 @@
 #pragma once
-// The infer stage's model swaps: a received model is parsed, built and checked on a worker
-// thread, never on the window path, and retired models are destroyed there too.
+// The infer stage's model swaps: a received model is checked (CRC), parsed and built on a worker
+// thread, never on the window path, and retired models are destroyed there too. The window path
+// only copies the bytes out of the chunk, into a buffer the worker hands back once it is done.
 //
 // Swap rules (what makes an update acceptable):
 //   - it parses as a model file and builds into a classifier (model_file.hpp, classifier.hpp);
@@ -34,8 +35,11 @@ class ModelWorker {
   ModelWorker(const ModelWorker&) = delete;
   ModelWorker& operator=(const ModelWorker&) = delete;
 
-  /// A model file's bytes (a checked ModelUpdate payload, model/update.hpp) to build.
-  void submit(std::vector<std::uint8_t> bytes, std::uint64_t version);
+  /// An empty buffer to copy the next update's bytes into: one the worker is done with, so that
+  /// once a first update has been built, copying the next one out of its chunk allocates nothing.
+  std::vector<std::uint8_t> buffer();
+  /// A ModelUpdate's bytes (model/update.hpp) and the CRC-32 it carried, to check and build.
+  void submit(std::vector<std::uint8_t> bytes, std::uint64_t version, std::uint32_t crc32);
   /// The newest model built and accepted since the last call, or nullptr. Never blocks for long.
   std::unique_ptr<model::Classifier> ready();
   /// The swapped-out model, destroyed off the caller's thread.
@@ -49,6 +53,7 @@ class ModelWorker {
   struct Job {
     std::vector<std::uint8_t> bytes;
     std::uint64_t version;
+    std::uint32_t crc32;
   };
   void loop();
 
@@ -61,6 +66,7 @@ class ModelWorker {
   bool building_ = false;
   std::unique_ptr<model::Classifier> ready_;
   std::vector<std::unique_ptr<model::Classifier>> retired_;
+  std::vector<std::uint8_t> spare_;  // the last job's bytes, kept for buffer()
   std::atomic<std::uint64_t> rejected_{0};
   bool quit_ = false;
   std::thread thread_;
