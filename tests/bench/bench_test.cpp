@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <map>
+#include <regex>
 
 #include "../integration/harness.hpp"
 #include "myoflow/runtime/process.hpp"
@@ -42,17 +43,19 @@ void check_folder(const std::string& out, const char* svg, const std::string& co
 
 }  // namespace
 
-TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP for every payload, beside the raw APIs, losing nothing") {
+TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP for every payload, beside the raw APIs, in rounds, losing nothing") {
   const std::string dir = scratch("bench-transport"), out = dir + "/results";
-  test::run_tool(dir, "bench", {"bench", "transport", "--count", "60", "--warmup", "10", "--out", out});
+  test::run_tool(dir, "bench", {"bench", "transport", "--count", "60", "--warmup", "10", "--rounds", "2", "--out", out});
   check_folder(out, "latency.svg", "bench transport");
   const auto rows = read_csv_rows(out + "/results.csv");
-  REQUIRE(rows.size() == 15);
+  REQUIRE(rows.size() == 30);
   std::map<std::string, std::size_t> per_path;
+  std::map<std::string, std::size_t> per_round;
   for (const auto& r : rows) {
     CAPTURE(r.at("path"));
     CAPTURE(r.at("size"));
     ++per_path[r.at("path")];
+    ++per_round[r.at("round")];
     CHECK(r.at("received") == "60");
     CHECK(r.at("lost") == "0");
     // The order of the quantiles holds by construction (runtime/quantile.hpp, unit-tested). What
@@ -67,7 +70,8 @@ TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP
     CHECK(r.at("loan") == (shm ? "1" : "0"));
   }
   CHECK(per_path == std::map<std::string, std::size_t>{
-                        {"dds-shm", 3}, {"dds-shm-raw", 3}, {"dds-udp", 3}, {"iox", 3}, {"iox-raw", 3}});
+                        {"dds-shm", 6}, {"dds-shm-raw", 6}, {"dds-udp", 6}, {"iox", 6}, {"iox-raw", 6}});
+  CHECK(per_round == std::map<std::string, std::size_t>{{"1", 15}, {"2", 15}});
   // Zero copy: iceoryx sent no datagram at all; the UDP path sent at least one per 1 MiB message.
   for (const auto& r : rows) {
     if (r.at("path") == "iox" || r.at("path") == "iox-raw") CHECK(r.at("udp_datagrams") == "0");
@@ -75,6 +79,10 @@ TEST_CASE("bench transport measures iox, dds over shared memory and dds over UDP
   }
   CHECK(read_file(out + "/results.md").find("Growth of the median") != std::string::npos);
   CHECK(read_file(out + "/results.md").find("myoflow over the raw API") != std::string::npos);
+  // Each round's ratio, and per path and payload their median over the rounds.
+  const std::string md = read_file(out + "/results.md");
+  CHECK(std::regex_search(md, std::regex(R"(\| iox \| 2k \| 2 \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \|)")));
+  CHECK(std::regex_search(md, std::regex(R"(\| dds-shm \| 1m \| \*\*[0-9.]+\*\* \([0-9.]+–[0-9.]+\) \|)")));
 }
 
 TEST_CASE("bench compute --quick times the filter, the windower and every registered feature set") {

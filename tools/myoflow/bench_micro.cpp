@@ -238,12 +238,6 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
   const auto rows = read_csv(dir + "/results.csv");
   const int epochs_sup = o.quick ? 1 : o.epochs_supervised;
   const double epochs_dann = o.quick ? 1 : o.epochs_dann, epochs_step3 = o.quick ? 1 : o.epochs_step3;
-  const auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const std::size_t h = v.size() / 2;
-    return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
-  };
   const auto ours = [](const Row& r) { return field(r, "impl") == "myoflow"; };
   // A peer on the reference BLAS is not the one its users run: no ratio against it.
   const auto fair = [](const Row& r) { return field(r, "blas") != "reference-blas"; };

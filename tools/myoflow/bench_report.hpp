@@ -3,6 +3,7 @@
 // the machine it ran on (machine.txt), so a number is never read without its conditions.
 
 #include <string>
+#include <vector>
 
 namespace myoflow::tool {
 
@@ -19,5 +20,9 @@ std::string machine_summary(const std::string& work, const std::string& command,
                             std::string& cpu_line);
 /// The same, for myoflow's own checkout, with a scratch folder of its own.
 std::string machine_summary(const std::string& command, std::string& cpu_line);
+
+/// The middle value of v (the mean of the two middle ones for an even count); 0 for none. The
+/// benches report it over their rounds.
+double median(std::vector<double> v);
 
 }  // namespace myoflow::tool

@@ -76,6 +76,7 @@ struct BenchTransportOptions {
   std::string sizes = "2k,64k,1m";
   std::string paths = "iox,dds-shm,dds-udp";
   bool raw = true;  // also the raw iceoryx and Cyclone peers beside iox and dds-shm
+  int rounds = 3;   // every case this many times, ours and raw taking turns
   std::string out_dir = "results/transport";
   std::string command_line;  // how this run was asked for, for machine.txt
 };

@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
   bt_cmd->add_option("--sizes", bt.sizes, "payload sizes: any of 2k,64k,1m")->capture_default_str();
   bt_cmd->add_option("--paths", bt.paths, "any of iox,dds-shm,dds-udp")->capture_default_str();
   bt_cmd->add_flag("!--no-raw", bt.raw, "without the raw iceoryx and Cyclone DDS peers beside iox and dds-shm");
+  bt_cmd->add_option("--rounds", bt.rounds,
+                     "run every case this many times, ours and the raw peer taking turns; ratios per round and their "
+                     "median")
+      ->capture_default_str();
   bt_cmd->add_option("--out", bt.out_dir, "results folder")->capture_default_str();
   tool::BenchComputeOptions bc;
   auto* bc_cmd = bench->add_subcommand("compute", "filter, windower and every feature set per call (Google Benchmark)");
