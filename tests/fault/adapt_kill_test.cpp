@@ -39,7 +39,7 @@ TEST_CASE("an adapt killed while it trains resumes from its store and never serv
   { std::ofstream(store + "/models/v9.myom.tmp", std::ios::binary) << "MYOM torn"; }
 
   const auto code = l.process.wait(240);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   const std::string launch_log = text_of(l.log), infer = l.node_log("infer");
   const std::string resumed = logged_since(text_of(adapt_log), before);  // the respawned adapt's
   const std::string report = l.node_out("sink");

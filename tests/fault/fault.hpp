@@ -102,6 +102,28 @@ struct Launch {
     process = runtime::ChildProcess::spawn(args, o);
   }
   std::string node_log(const std::string& node) const { return text_of(work + "/" + node + ".log"); }
+  /// What a launch that did not end leaves to read before its namespace goes: the launcher's
+  /// log, the last lines of every node's log, and which processes still run.
+  std::string state() const {
+    std::string text = "launcher log:\n";
+    text.append(text_of(log));
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(work, ec)) {
+      if (e.path().extension() != ".log") continue;
+      const std::string t = text_of(e.path().string());
+      std::size_t at = t.size();  // back over its last dozen lines
+      for (int lines = 0; lines < 12 && at != 0; ++lines) {
+        const std::size_t newline = t.rfind('\n', at - 1);
+        at = newline == std::string::npos ? 0 : newline;
+      }
+      // Appended piece by piece: GCC 12 misreads a chain of + here as an overlapping copy.
+      text.append("\n").append(e.path().filename().string()).append(" (last lines):\n").append(t, at);
+    }
+    text += "\nstill running:";
+    for (const auto& [pid, name] : processes(""))
+      text.append(" ").append(name).append("(").append(std::to_string(pid)).append(")");
+    return text;
+  }
   std::string node_out(const std::string& node) const { return text_of(work + "/" + node + ".out"); }
   /// Waits until the launcher logged "<node> ready" `times` times (the first start is 1).
   bool wait_ready(const std::string& node, std::size_t times = 1, double timeout_s = 60) {

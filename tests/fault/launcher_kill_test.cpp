@@ -77,7 +77,7 @@ TEST_CASE("after the launcher and RouDi are killed the next launch removes the s
   const auto code = second.process.wait(120);
   reaper.join();
   CHECK(reaped);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), second.state());
   const std::string log = text_of(second.log);
   REQUIRE_MESSAGE(*code == 0, log);
   CHECK(log.find("removed node sink (pid " + std::to_string(sink) + "), left running by an earlier launch") !=

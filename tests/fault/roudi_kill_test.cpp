@@ -60,7 +60,7 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
   REQUIRE(::kill(roudi, SIGKILL) == 0);
 
   const auto code = l.process.wait(120);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   const std::string log = text_of(l.log);
   REQUIRE_MESSAGE(*code == 0, log);
   CHECK(log.find("RouDi (pid " + std::to_string(roudi) + ") died (killed by signal 9)") != std::string::npos);
@@ -97,7 +97,7 @@ TEST_CASE("under an external RouDi that is killed and started again every node e
   auto second = Roudi::start(default_mempools(), dir + "/second");
 
   const auto code = l.process.wait(120);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   const std::string log = text_of(l.log);
   REQUIRE_MESSAGE(*code == 0, log);
   for (const char* node : {"sink", "features", "filter", "ingest"}) {

@@ -88,7 +88,7 @@ TEST_CASE("a soak of the whole graph at 10x real time shows no memory growth and
     REQUIRE_MESSAGE(t < soak_s * 2 + 60, "the soak did not end");
   }
   const auto code = l.process.wait(10);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   REQUIRE_MESSAGE(*code == 0, text_of(l.log));
   const double run_s = static_cast<double>(now_ns() - t0) / 1e9;
   MESSAGE("soak: " << run_s << " s wall for " << days * 60 << " s of signal");

@@ -46,7 +46,7 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
   ::kill(filter, SIGKILL);
 
   const auto code = l.process.wait(120);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   const std::string launch_log = text_of(l.log);
   REQUIRE_MESSAGE(*code == 0, launch_log);
   CHECK(launch_log.find("filter exited with 137: respawn 1") != std::string::npos);
@@ -101,7 +101,7 @@ TEST_CASE("a filter killed so that its respawn comes after the source's end stil
   REQUIRE_MESSAGE(held, l.node_log("ingest"));
 
   const auto code = l.process.wait(120);
-  REQUIRE_MESSAGE(code.has_value(), text_of(l.log) << l.node_log("filter") << l.node_log("ingest"));
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   REQUIRE_MESSAGE(*code == 0, text_of(l.log));
   CHECK(text_of(l.log).find("filter exited with 137: respawn 1") != std::string::npos);
   const std::string ingest = l.node_log("ingest");
@@ -127,7 +127,7 @@ TEST_CASE("on a blocking edge a killed subscriber does not hold its publisher fo
   REQUIRE(filter > 0);
   ::kill(filter, SIGKILL);
   const auto code = l.process.wait(120);
-  REQUIRE(code.has_value());
+  REQUIRE_MESSAGE(code.has_value(), l.state());
   REQUIRE_MESSAGE(*code == 0, text_of(l.log));
   CHECK(text_of(l.log).find("filter exited with 137: respawn 1") != std::string::npos);
   const std::string ingest = l.node_log("ingest");
