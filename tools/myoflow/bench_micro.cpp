@@ -311,13 +311,8 @@ int run_bench_adapt(const BenchAdaptOptions& o) {
     }
     if (session_ratios.empty()) continue;
     any_ratio = true;
-    const auto range = [&](const std::vector<double>& v) {
-      return v.empty() ? std::string()
-                       : fmt::format("**{:.2f}** ({:.2f}–{:.2f})", median(v), *std::min_element(v.begin(), v.end()),
-                                     *std::max_element(v.begin(), v.end()));
-    };
-    ratios += fmt::format("| {} | median (min–max) | | | {} | | | {} |\n", arch, range(session_ratios),
-                          range(supervised_ratios));
+    ratios += fmt::format("| {} | median (min–max) | | | {} | | | {} |\n", arch, median_range(session_ratios),
+                          median_range(supervised_ratios));
   }
   if (any_ratio) body += ratios;
   else if (std::any_of(rows.begin(), rows.end(), [&](const Row& r) { return !ours(r) && !fair(r); }))

@@ -111,4 +111,10 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
+std::string median_range(const std::vector<double>& v) {
+  if (v.empty()) return {};
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return fmt::format("**{:.2f}** ({:.2f}–{:.2f})", median(v), *lo, *hi);
+}
+
 }  // namespace myoflow::tool

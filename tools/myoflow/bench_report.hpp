@@ -24,5 +24,7 @@ std::string machine_summary(const std::string& command, std::string& cpu_line);
 /// The middle value of v (the mean of the two middle ones for an even count); 0 for none. The
 /// benches report it over their rounds.
 double median(std::vector<double> v);
+/// "**median** (min–max)" of v to two decimals, as the benches' round tables give a ratio; "" for none.
+std::string median_range(const std::vector<double>& v);
 
 }  // namespace myoflow::tool

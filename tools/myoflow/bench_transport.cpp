@@ -201,10 +201,6 @@ int run_bench_transport(const BenchTransportOptions& o) {
   }
   // Ours over the raw API, per payload and round; then the median of each round's ratio.
   std::string ratios, summary;
-  const auto range = [](const std::vector<double>& v) {
-    return fmt::format("**{:.2f}** ({:.2f}–{:.2f})", median(v), *std::min_element(v.begin(), v.end()),
-                       *std::max_element(v.begin(), v.end()));
-  };
   for (const auto& [ours, raw] : {std::pair<std::string, std::string>{"iox", "iox-raw"}, {"dds-shm", "dds-shm-raw"}})
     for (const auto& size : sizes) {
       std::vector<double> p50s, p99s;
@@ -217,7 +213,8 @@ int run_bench_transport(const BenchTransportOptions& o) {
                                   a->round, us(a->r, "one_way_p50_ns"), us(b->r, "one_way_p50_ns"), p50s.back(),
                                   us(a->r, "one_way_p99_ns"), us(b->r, "one_way_p99_ns"), p99s.back());
           }
-      if (!p50s.empty()) summary += fmt::format("| {} | {} | {} | {} |\n", ours, size, range(p50s), range(p99s));
+      if (!p50s.empty())
+        summary += fmt::format("| {} | {} | {} | {} |\n", ours, size, median_range(p50s), median_range(p99s));
     }
   if (!ratios.empty()) {
     md += "\nmyoflow over the raw API, same payload, same round (iox-raw: the iceoryx C API alone, its WaitSet wake-up; "
