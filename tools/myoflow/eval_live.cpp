@@ -23,6 +23,7 @@
 #include "eval_protocols.hpp"
 #include "myoflow/eval/report.hpp"
 #include "myoflow/adapt/extracted.hpp"
+#include "myoflow/adapt/guard.hpp"
 #include "myoflow/adapt/train.hpp"
 #include "myoflow/model/classifier.hpp"
 #include "myoflow/model/model_file.hpp"
@@ -284,11 +285,11 @@ int run_kanoga_live(const EvaluateOptions& given) {
       return lower_is_better ? candidate <= served : candidate >= served;
     };
   };
-  // The stage's class-share test: distances below the floor (what a model that is always right
-  // shows on as many windows) count as equal.
+  // The stage's class-share test itself, at its default margin.
   const auto shares_test = [&value](const Judged& x) {
-    const double floor = x.prior_floor.empty() ? 0.0 : std::stod(x.prior_floor);
-    return std::max(value(x, "prior_distance", true), floor) <= std::max(value(x, "prior_distance", false), floor);
+    return adapt::shares_pass(value(x, "prior_distance", true), value(x, "prior_distance", false),
+                              x.prior_floor.empty() ? 0.0 : std::stod(x.prior_floor),
+                              adapt::GuardConfig{}.max_prior_increase);
   };
   report.text_table(
       "kanoga-live: label-free rules replayed on the adaptations (each against the model serving then)", guard_columns,

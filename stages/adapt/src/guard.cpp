@@ -73,8 +73,7 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       failed.push_back(fmt::format("on the {} held-out windows of the session the heuristic keeps {:.2f} % of its "
                                    "predictions against {:.2f} % of the served model's (at most {:.2f} points less allowed)",
                                    b.windows, 100 * b.stability, 100 * a.stability, 100 * cfg.max_stability_drop));
-    // Below the floor a distance says nothing: a model that is always right would be as far.
-    if (std::max(b.prior_distance, m.prior_floor) > std::max(a.prior_distance, m.prior_floor) + cfg.max_prior_increase)
+    if (!shares_pass(b.prior_distance, a.prior_distance, m.prior_floor, cfg.max_prior_increase))
       failed.push_back(fmt::format("its predicted class shares over the session so far are {:.3f} from the calibration "
                                    "prior against {:.3f} for the served model (at most {:.3f} more allowed; as many "
                                    "calibration windows lie {:.3f} from it)",
@@ -150,6 +149,11 @@ TargetEvidence measure_target(model::Network& net, const Examples& windows, cons
   t.stability = static_cast<double>(std::count_if(kept.begin(), kept.end(), [](std::int32_t v) { return v >= 0; })) /
                 static_cast<double>(n);
   return t;
+}
+
+bool shares_pass(double candidate_distance, double served_distance, double floor, double max_increase) {
+  // Below the floor a distance says nothing: a model that is always right would be as far.
+  return std::max(candidate_distance, floor) <= std::max(served_distance, floor) + max_increase;
 }
 
 double prior_distance_floor(std::span<const std::int32_t> labels, std::span<const double> prior, std::size_t n) {

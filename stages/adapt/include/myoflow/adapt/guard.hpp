@@ -70,6 +70,11 @@ std::vector<double> class_prior(const Dataset& d, std::size_t classes);
 /// 0 when n reaches the session's length (or labels is empty).
 double prior_distance_floor(std::span<const std::int32_t> labels, std::span<const double> prior, std::size_t n);
 
+/// The guard's class-share test: the candidate's distance to the prior is no more than
+/// max_increase above the served model's, distances below `floor` (prior_distance_floor)
+/// counting as equal.
+bool shares_pass(double candidate_distance, double served_distance, double floor, double max_increase);
+
 /// What the guard looks at; measure_guard() fills it from two networks.
 struct GuardMeasures {
   double start_source_accuracy = -1;  // the starting (calibration) model's; < 0: not known, not used
