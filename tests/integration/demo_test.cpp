@@ -83,6 +83,13 @@ TEST_CASE("myoflow demo --cross-day calibrates on the bundled Kanoga day 1 and a
     CHECK(std::regex_search(out, std::regex("session " + day + ": every on 2\\d\\d windows: v")));  // at 10 s, 200 windows or a few more
     CHECK(std::regex_search(out, std::regex("session " + day + ": first response on 100 windows: v\\d+ published")));
   }
+  // Day 2 follows the calibration day, so no model adapted on a donning comes before it. Day 3's
+  // first responses also try day 2's adapted model when one served it (previous_model=evidence),
+  // and say which of the two serves.
+  CHECK(out.find("session 2: first response on 100 windows: the last session's model") == std::string::npos);
+  if (std::regex_search(out, std::regex(R"(session 2: every on \d+ windows: v\d+ published)")))
+    CHECK(std::regex_search(
+        out, std::regex("session 3: first response on 100 windows: the last session's model (serves|does not serve) over 100 windows")));
   // Versions served on day 3 are day 3's own: the row of the model adapted on day 2, if any,
   // holds only the windows that went by before the calibration model arrived.
   const std::regex day3_rows(R"(\n  session 3 v(\d+)\s+(\d+)\s)");
@@ -131,6 +138,8 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,candidate prior_distance,0\.\d{6}\n)")));
   CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,prior_floor,0\.\d{6}\n)")));
   CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,true change \(points\),[-+]\d+\.\d\d\n)")));
+  // Which model a first response started from (previous_model=evidence tries two).
+  CHECK(std::regex_search(csv, std::regex(R"(every candidate,subject 1 day \d v\d+(-\d+)?,first response from,(calibration|previous v\d+|–)\n)")));
   // One row per candidate: a rejected candidate keeps the version the next one gets.
   std::set<std::string> names;
   std::size_t candidates = 0;

@@ -38,8 +38,10 @@ struct DemoOptions {
   std::string policy;              // adapt.policy; "" = every:60 (3DC), session (cross-day)
   int epochs = 0;                  // adapt.max_epochs; 0 = 5 (3DC), 30 (cross-day)
   std::string transport = "iox";   // of every edge
+  std::string live_sched = "fifo";  // sched.policy of every stage but adapt: fifo or inherit
   std::string pace;                // ingest.pace; "" = x10 (3DC), x4 (cross-day)
   bool no_session_ids = false;     // ingest.session_ids=none: adapt must detect each new donning
+  std::vector<std::string> adapt_params;  // more adapt parameters, key=value, after the profile's
   std::uint64_t seed = 1;          // of the calibration training (train --seed) and of adapt (adapt.seed)
   double timeout_s = 600;
   std::string work_dir;  // logs; "" = a fresh folder under /tmp

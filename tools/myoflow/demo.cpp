@@ -14,6 +14,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -128,6 +129,17 @@ pipeline::Graph demo_graph(const DemoOptions& o, const Profile& pr, const std::s
                                   {"policy", pr.policy}, {"max_epochs", std::to_string(pr.epochs)},
                                   {"seed", std::to_string(o.seed)}},
                                  pr.adapt));
+    for (const std::string& kv : o.adapt_params) {  // --adapt key=value: in place of the demo's value, or added
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw Error(Exit::usage, "--adapt {}: expected key=value (an adapt stage parameter, myoflow-adapt --describe)", kv);
+      const std::string key = kv.substr(0, eq), value = kv.substr(eq + 1);
+      const auto it = std::find_if(a.params.begin(), a.params.end(), [&](const auto& p) { return p.key == key; });
+      if (it != a.params.end())
+        it->value = value;
+      else
+        a.params.push_back({key, value, {"myoflow demo --adapt", 0, 0}});
+    }
     a.respawn = "on-failure";  // it resumes from its store
     a.required = false;        // the live path goes on without it
     g.nodes.push_back(a);
@@ -159,6 +171,11 @@ pipeline::Graph demo_graph(const DemoOptions& o, const Profile& pr, const std::s
   g.nodes.push_back(node("ingest", "ingest", {{"source", pr.source}, {"out", "raw"}, {"out.transport", t},
                                               {"out.depth", "64"}, {"out.overflow", signal_overflow}, {"pace", pr.pace},
                                               {"session_ids", o.no_session_ids ? "none" : "keep"}}));
+  // The live stages before everything else on the machine (as in selfcal.yaml): SCHED_FIFO, or
+  // their normal class where that is refused. adapt keeps its own (its training runs SCHED_IDLE).
+  if (o.live_sched != "inherit")
+    for (auto& n : g.nodes)
+      if (n.stage != "adapt") n.params.push_back({"sched.policy", o.live_sched, {"myoflow demo --live-sched", 0, 0}});
   return g;
 }
 
@@ -244,6 +261,8 @@ int run_live_graph(const DemoOptions& o, const std::string& dir, bool print) {
   if (o.transport != "iox" && o.transport != "dds")
     throw Error(Exit::usage, "--transport {} is not one of iox, dds", o.transport);
   if (o.epochs < 0) throw Error(Exit::usage, "--epochs {} must be at least 1", o.epochs);
+  if (o.live_sched != "fifo" && o.live_sched != "inherit")
+    throw Error(Exit::usage, "--live-sched {} is not one of fifo, inherit", o.live_sched);
   const Profile pr = profile_of(o);
   const std::string bin = executable_dir();
   // Calibration: a TSD DNN on the labelled session, and the same windows as adapt's source side.

@@ -54,6 +54,8 @@ struct Judged {
   double delta = 0;  // candidate - served, 0..1
   std::vector<std::string> evidence;  // the values of k_evidence, as the candidate's meta holds them ("" if absent)
   std::string prior_floor;            // online_prior_floor ("" if absent: a store written before it)
+  std::string first_base;             // online_first_base: "calibration" or "previous v<N>" ("" if not tried)
+  bool first_chosen = true;           // online_first_chosen: false for the first response not chosen
 };
 
 // What the guard measured (online_adapter.hpp), served model then candidate, as meta keys.
@@ -106,6 +108,8 @@ std::vector<Judged> judge_candidates(const EvaluateOptions& o, int subject, cons
         j.evidence.push_back(value ? *value : std::string());
       }
     if (const std::string* f = c.meta.find_extra("online_prior_floor")) j.prior_floor = *f;
+    if (const std::string* f = c.meta.find_extra("online_first_base")) j.first_base = *f;
+    if (const std::string* f = c.meta.find_extra("online_first_chosen")) j.first_chosen = *f == "true";
     j.delta = adapt::evaluate(*a, days[day]).accuracy - adapt::evaluate(*b, days[day]).accuracy;
     out.push_back(j);
   }
@@ -148,6 +152,7 @@ int run_kanoga_live(const EvaluateOptions& given) {
     d.method = method;
     d.seed = o.seed;  // the calibration model and the adaptations, as the offline protocol's training
     d.policy = o.policy;
+    d.adapt_params = o.adapt_params;
     d.pace = o.pace;
     if (o.max_epochs > 0) d.epochs = o.max_epochs;
     d.timeout_s = 120.0 + 60.0 * static_cast<double>(days.size());
@@ -260,8 +265,9 @@ int run_kanoga_live(const EvaluateOptions& given) {
   };
   const auto verdict = [](const Judged& x) { return x.accepted; };
   std::vector<std::pair<std::string, std::vector<std::string>>> guard;
+  // A first response not chosen (previous_model=evidence) was never put to the guard.
   for (const std::string kind : {"first_response", "adaptation", "all"})
-    guard.emplace_back(kind, tally([&](const Judged& x) { return kind == "all" || x.kind == kind; }, verdict));
+    guard.emplace_back(kind, tally([&](const Judged& x) { return x.first_chosen && (kind == "all" || x.kind == kind); }, verdict));
   report.text_table("kanoga-live: the guard against ground truth (each candidate and the model it was judged against, "
                     "scored over the whole day)",
                     guard_columns, guard);
@@ -302,14 +308,51 @@ int run_kanoga_live(const EvaluateOptions& given) {
        {"share kept by the stability heuristic no lower", tally(replayable, no_worse("stability", false))},
        {"agreement with the online pseudo-labels no lower", tally(replayable, no_worse("agreement", false))},
        {"every candidate accepted", tally(replayable, [](const Judged&) { return true; })}});
+  // previous_model=evidence: each first response that also tried the last session's model, the
+  // two scored against each other (both against the model serving then, so the difference is theirs).
+  {
+    std::size_t pairs = 0, chose_previous = 0, previous_lost = 0, calibration_lost = 0;
+    double chosen_sum = 0, previous_sum = 0;
+    for (const auto& x : judged) {
+      if (x.first_base.empty() || !x.first_chosen) continue;
+      const auto other = std::find_if(judged.begin(), judged.end(), [&](const Judged& y) {
+        return y.subject == x.subject && y.day == x.day && y.version == x.version && !y.first_chosen && !y.first_base.empty();
+      });
+      if (other == judged.end()) continue;
+      ++pairs;
+      const bool prev = x.first_base != "calibration";
+      const double gain = prev ? x.delta - other->delta : other->delta - x.delta;  // previous - calibration
+      previous_sum += gain;
+      if (prev) {
+        ++chose_previous;
+        chosen_sum += gain;
+        previous_lost += gain < -0.02 ? 1 : 0;
+      } else {
+        calibration_lost += gain > 0.02 ? 1 : 0;
+      }
+    }
+    if (pairs > 0)
+      report.text_table(
+          "kanoga-live: first responses that also tried the last session's model (previous_model=evidence), "
+          "true accuracy over the day of the last session's model minus the calibration model's",
+          {"points"},
+          {{"first responses with both", {std::to_string(pairs)}},
+           {"the last session's model chosen", {std::to_string(chose_previous)}},
+           {"  of which it lost > 2 points", {std::to_string(previous_lost)}},
+           {"the calibration model's chosen, where the last session's would have gained > 2 points",
+            {std::to_string(calibration_lost)}},
+           {"sum over the chosen ones (points)", {fmt::format("{:+.1f}", 100 * chosen_sum)}},
+           {"sum had the last session's model always been chosen (points)", {fmt::format("{:+.1f}", 100 * previous_sum)}}});
+  }
   // Every candidate with what the guard saw, so that another rule can be scored on the same run.
   std::vector<std::pair<std::string, std::vector<std::string>>> each;
-  std::vector<std::string> columns = {"kind", "verdict", "true change (points)"};
+  std::vector<std::string> columns = {"kind", "verdict", "first response from", "true change (points)"};
   for (const char* key : k_evidence)
     for (const char* side : {"served", "candidate"}) columns.push_back(fmt::format("{} {}", side, key));
   columns.push_back("prior_floor");
   for (const auto& x : judged) {
-    std::vector<std::string> values = {x.kind, x.accepted ? "accepted" : "rejected",
+    std::vector<std::string> values = {x.kind, x.first_chosen ? (x.accepted ? "accepted" : "rejected") : "not chosen",
+                                       x.first_base.empty() ? std::string("–") : x.first_base,
                                        fmt::format("{:+.2f}", 100 * x.delta)};
     values.insert(values.end(), x.evidence.begin(), x.evidence.end());
     values.push_back(x.prior_floor);

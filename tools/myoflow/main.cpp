@@ -51,7 +51,13 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
       ->capture_default_str();
   demo_cmd->add_option("--transport", demo.transport, "transport of every edge: iox or dds")->capture_default_str();
+  demo_cmd->add_option("--live-sched", demo.live_sched,
+                       "scheduling class of every stage but adapt: fifo (SCHED_FIFO, or the normal class where that is "
+                       "refused) or inherit")
+      ->capture_default_str();
   demo_cmd->add_option("--pace", demo.pace, "realtime, fast or x<factor> (default: x10, or x4)");
+  demo_cmd->add_option("--adapt", demo.adapt_params,
+                       "an adapt stage parameter, key=value (myoflow-adapt --describe), after the demo's own; repeatable");
   demo_cmd->add_flag("--no-session-ids", demo.no_session_ids,
                      "the stream names no session (every block session 0): adapt detects each new donning itself");
   demo_cmd->add_option("--seed", demo.seed, "seed of the calibration training and of the adaptations")
@@ -285,6 +291,8 @@ int main(int argc, char** argv) {
     c->add_option("--out", ev.out_dir, "folder for the .md and .csv tables")->capture_default_str();
     c->add_option("--pace", ev.pace, "kanoga-live: pace of the stream (realtime, fast, x<factor>)")->capture_default_str();
     c->add_option("--policy", ev.policy, "kanoga-live: adapt's policy")->capture_default_str();
+    c->add_option("--adapt", ev.adapt_params, "kanoga-live: an adapt stage parameter, key=value (myoflow-adapt "
+                                              "--describe), after the demo's own; repeatable");
   };
   auto* eval_cmd = app.add_subcommand(
       "eval", "run an evaluation protocol (3dc-within, kanoga-crossday, kanoga-live, longterm3dc-offline, longterm3dc-dynamic): "

@@ -156,6 +156,21 @@ bool shares_pass(double candidate_distance, double served_distance, double floor
   return std::max(candidate_distance, floor) <= std::max(served_distance, floor) + max_increase;
 }
 
+FirstChoice choose_first_response(const GuardConfig& guard, const GuardMeasures& m) {
+  const GuardVerdict v = judge(guard, m);
+  const double calibration = std::max(m.served_target.prior_distance, m.prior_floor);
+  const double previous = std::max(m.candidate_target.prior_distance, m.prior_floor);
+  FirstChoice c;
+  c.previous = v.accepted && previous < calibration;
+  c.reason = fmt::format("the last session's model {} over {} windows: its class shares {:.3f} from the prior against "
+                         "{:.3f} for the calibration model's (floor {:.3f}){}",
+                         c.previous ? "serves, its evidence better" : "does not serve", m.candidate_target.windows,
+                         m.candidate_target.prior_distance, m.served_target.prior_distance, m.prior_floor,
+                         v.accepted ? std::string() : "; it fails the guard against the calibration model's");
+  c.verdict = v.reason;
+  return c;
+}
+
 double prior_distance_floor(std::span<const std::int32_t> labels, std::span<const double> prior, std::size_t n) {
   const std::size_t k = prior.size(), total = labels.size();
   if (n == 0 || n >= total || k == 0) return 0.0;

@@ -54,6 +54,8 @@ OnlineAdapter::~OnlineAdapter() {
 void OnlineAdapter::start(OnlineJob job) {
   done_ = false;
   abort_ = false;
+  job.served = served_;
+  if (job.kind == OnlineJob::Kind::first_response && cfg_.try_previous && previous_) job.previous = previous_;
   thread_ = std::thread([this, j = std::move(job)]() mutable { work(std::move(j)); });
 }
 
@@ -155,15 +157,52 @@ void OnlineAdapter::work(OnlineJob job) {
     std::erase_if(meta.extra, [](const auto& kv) { return kv.first.starts_with("online_"); });
     meta.extra.insert(meta.extra.end(), {{"online_kind", first ? "first_response" : "adaptation"},
                                          {"online_session", std::to_string(job.session)},
-                                         {"online_judged_against", std::to_string(served_.meta.model_version)}});
+                                         {"online_judged_against", std::to_string(job.served.meta.model_version)}});
     r.candidate = model::to_model_file(*net, meta);
+    if (job.previous) {
+      // The last session's model, with this session's statistics, shrunk towards its own (those
+      // of the donning it served) as the calibration model's are towards the calibration's.
+      auto prev = model::network_from_model_file(*job.previous);
+      adabn(*prev, job.train, bn);
+      const std::string* served_session = job.previous->meta.find_extra("online_session");
+      model::ModelMeta pm = meta;
+      pm.training_data = fmt::format("{}; served session {}, then batch-norm statistics of {} windows of session {}",
+                                     job.previous->meta.training_data, served_session ? *served_session : "?",
+                                     job.train.size(), job.session);
+      const std::string base = fmt::format("previous v{}", job.previous->meta.model_version);
+      model::ModelFile alt = model::to_model_file(*prev, pm);
+      GuardMeasures mc = measure_guard(*net, *prev, source_val_, job.train, std::vector<std::int32_t>(job.train.size(), -1));
+      mc.current_source_accuracy = source_accuracy_own_bn(r.candidate);
+      mc.candidate_source_accuracy = source_accuracy_own_bn(alt);
+      mc.start_source_accuracy = cfg_.start_bound ? start_accuracy_ : -1;
+      mc.target = true;
+      mc.served_target = measure_target(*net, job.train, cfg_.evidence, prior_);
+      mc.candidate_target = measure_target(*prev, job.train, cfg_.evidence, prior_);
+      mc.prior_floor = prior_distance_floor(cfg_.calibration_labels, prior_, job.train.size());
+      const FirstChoice choice = choose_first_response(cfg_.guard, mc);
+      auto mark = [&](model::ModelFile& f, const std::string& from, bool chosen) {
+        f.meta.extra.insert(f.meta.extra.end(), {{"online_first_base", from}, {"online_first_chosen", chosen ? "true" : "false"}});
+      };
+      mark(r.candidate, "calibration", !choice.previous);
+      mark(alt, base, choice.previous);
+      if (choice.previous) {
+        std::swap(r.candidate, alt);
+        std::swap(net, prev);
+        r.summary = fmt::format("the model that served the last session ({}) with batch-norm statistics {:.0f} % of the way "
+                                "to those of {} session windows", base, 100 * bn.target_weight, job.train.size());
+      }
+      r.alternative = std::move(alt);
+      r.alternative_reason = choice.reason;
+      r.alternative_verdict = choice.verdict;
+      r.summary += "; " + choice.reason;
+    }
 
-    auto served = model::network_from_model_file(served_);
+    auto served = model::network_from_model_file(job.served);
     // A first response is judged without the online pseudo-labels: the model that made them
     // served another donning, so agreeing with them is no evidence on this one.
     const std::vector<std::int32_t> none(first ? job.train.size() : 0, -1);
     GuardMeasures m = measure_guard(*served, *net, source_val_, job.train, first ? none : job.pseudo);
-    m.current_source_accuracy = source_accuracy_own_bn(served_);
+    m.current_source_accuracy = source_accuracy_own_bn(job.served);
     m.candidate_source_accuracy = source_accuracy_own_bn(r.candidate);
     m.start_source_accuracy = cfg_.start_bound ? start_accuracy_ : -1;
     if (job.held_out.size() > 0) {

@@ -182,6 +182,13 @@ bool OnlineLoop::State::start_job(const char* why, OnlineJob::Kind kind) {
 
 void OnlineLoop::State::finish_job() {
   OnlineResult r = adapter->collect();
+  if (r.alternative) {
+    const std::string base =
+        models.save_rejected(*r.alternative, r.alternative_reason + "\n" + r.alternative_verdict, r.summary);
+    log::info("first response v{}: {}; the one not chosen is kept as {}.myom", r.candidate.meta.model_version,
+              r.alternative_reason, base);
+    outcomes.push_back(fmt::format("{}: {}", job_what, r.alternative_reason));
+  }
   if (r.failed) {
     ++failed;
     log::error("adaptation failed after {:.1f} s: {}; v{} keeps serving", r.seconds, r.error, adapter->version());
@@ -249,6 +256,11 @@ void OnlineLoop::State::new_session(std::uint32_t sid) {
   pending_replay.push_back(session.pseudo_labelled(classes.size()));
   const std::uint32_t was = session.id;
   session.clear();
+  // The model adapted on the donning that ended is one a first response may try (previous_model).
+  if (adapted_serves)
+    adapter->keep_previous();
+  else
+    adapter->forget_previous();
   adapted_serves = false;
   if (cfg.reset_on_session && !adapter->serves_calibration()) {
     // A model adapted to the last donning serves this one worst of all (docs/selfcal.md).

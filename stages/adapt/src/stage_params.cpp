@@ -51,6 +51,11 @@ std::vector<ParamSpec> stage_params() {
       ParamSpec::real("first_response_s", 5, Range::at_least(0),
                       "seconds of a new session's data before the first response (the calibration model with "
                       "batch-norm statistics of the session); 0 = none"),
+      ParamSpec::choice("previous_model", "evidence",
+                        {{"never", "a first response is always the calibration model's"},
+                         {"evidence", "it also tries the model adapted on the last session, and serves that one if "
+                                      "the guard's class-share evidence on the session's first windows says it is better"}},
+                        "at a new session, whether the model adapted on the last one may serve it (online_adapter.hpp)"),
       ParamSpec::choice("detect_sessions", "auto",
                         {{"auto", "while the stream's session id is 0 (a source that names none)"},
                          {"true", "always"},
@@ -142,6 +147,7 @@ OnlineLoopConfig loop_config(const Params& p) {
   o.guard.max_stability_drop = p.real("guard_max_stability_drop");
   o.guard.max_prior_increase = p.real("guard_max_prior_increase");
   o.target_bn = p.flag("target_bn");
+  o.try_previous = p.str("previous_model") == "evidence";
   o.start_bound = p.flag("guard_start_bound");
   return c;
 }

@@ -309,3 +309,35 @@ TEST_CASE("adapt guard prior floor: a short run of a stream of holds lies far fr
   CHECK_FALSE(v.accepted);                        // beyond the floor and the served model
   CHECK(v.reason.find("calibration windows lie 0.300") != std::string::npos);
 }
+
+TEST_CASE("adapt first response from the last session's model: only on better class-share evidence, and only if it passes the guard") {
+  // current: the calibration model's first response; candidate: the last session's model, both
+  // with the new session's batch-norm statistics.
+  GuardMeasures m;
+  m.current_source_accuracy = m.candidate_source_accuracy = m.start_source_accuracy = 0.95;
+  m.target = true;
+  m.served_target.windows = m.candidate_target.windows = 200;
+  m.served_target.prior_distance = 0.20;
+  m.candidate_target.prior_distance = 0.10;
+  m.prior_floor = 0.05;
+  FirstChoice c = choose_first_response(GuardConfig{}, m);
+  CHECK(c.previous);  // closer to the prior, beyond the floor
+  CHECK(c.reason.find("serves") != std::string::npos);
+  CHECK(c.reason.find("0.100 from the prior against 0.200") != std::string::npos);
+
+  // Equal evidence keeps the calibration model's: the default needs no evidence.
+  m.candidate_target.prior_distance = 0.20;
+  CHECK_FALSE(choose_first_response(GuardConfig{}, m).previous);
+  // Both within the floor (the first seconds hold a few gestures): no evidence either way.
+  m.prior_floor = 0.40;
+  m.served_target.prior_distance = 0.35;
+  m.candidate_target.prior_distance = 0.10;
+  CHECK_FALSE(choose_first_response(GuardConfig{}, m).previous);
+  // Better shares, but it has forgotten the calibration day: the guard refuses it.
+  m.prior_floor = 0.05;
+  m.candidate_source_accuracy = 0.80;
+  c = choose_first_response(GuardConfig{}, m);
+  CHECK_FALSE(c.previous);
+  CHECK(c.reason.find("fails the guard") != std::string::npos);
+  CHECK(c.verdict.find("source validation accuracy drops") != std::string::npos);
+}

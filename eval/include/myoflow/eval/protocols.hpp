@@ -36,6 +36,7 @@ struct ProtocolOptions {
   std::string out_dir = "results/evaluate";
   std::string pace = "x4";                   // kanoga-live: the ingest's pace
   std::string policy = "start:10,every:10";  // kanoga-live: adapt.policy
+  std::vector<std::string> adapt_params;     // kanoga-live: more adapt parameters, key=value
 };
 
 /// 3dc-within, per participant: train on `train` (all cycles; a seeded 10 % for early stopping),

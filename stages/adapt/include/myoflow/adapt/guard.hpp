@@ -102,6 +102,20 @@ void check(const GuardConfig& cfg);
 
 GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m);
 
+/// The label-free evidence of two first responses on the session's first windows: the
+/// calibration model's and the last session's model, each with the session's batch-norm
+/// statistics. The guard's class-share test is the evidence that ranked candidates right
+/// (docs/selfcal.md), so the last session's model is chosen only if it passes the guard against
+/// the calibration model's first response and its class shares are strictly closer to the
+/// prior, both clamped at the calibration's floor for as many windows. `m` is measure_guard of
+/// the calibration's (current) against the last session's (candidate), with target evidence.
+struct FirstChoice {
+  bool previous = false;  // serve the last session's model
+  std::string reason;     // one sentence with the numbers
+  std::string verdict;    // the guard's verdict on the last session's model against the calibration's
+};
+FirstChoice choose_first_response(const GuardConfig& guard, const GuardMeasures& m);
+
 /// Share of the windows of `d` whose argmax (eval mode) is their label; 0 for an empty set.
 double source_accuracy(model::Network& net, const Dataset& d);
 

@@ -9,7 +9,8 @@
 //   - a first response is AdaBN of the calibration model on the session's first windows: no
 //     training, so it serves within seconds of a new donning; its statistics are shrunk towards
 //     the calibration's while the session is short (prior_windows), since a few seconds hold
-//     only a few gestures;
+//     only a few gestures; with try_previous the model adapted on the last session is tried the
+//     same way beside it, and serves only on better evidence (guard.hpp, choose_first_response);
 //   - an adaptation runs the stage's method on the session's windows so far, less the newest
 //     `hold_out` share, which the guard keeps as label-free evidence on this session.
 // Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
@@ -63,6 +64,10 @@ struct OnlineConfig {
   // truly lies (prior_distance_floor), below which the guard's class-share test sees no difference.
   std::vector<std::int32_t> calibration_labels;
   bool target_bn = true;  // re-estimate a trained candidate's batch-norm statistics on the session
+  // previous_model=evidence: a first response also tries the model adapted on the last session
+  // (keep_previous), with this session's statistics, and serves it instead of the calibration
+  // model's only if the guard's class-share evidence says it is better (choose_first_response).
+  bool try_previous = true;
 };
 
 struct OnlineJob {
@@ -75,6 +80,9 @@ struct OnlineJob {
   std::uint64_t rows = 0;           // session windows when it started
   std::uint32_t session = 0;        // the session it adapts to (written into the candidate's meta)
   bool sabotage = false;            // test hook: the candidate is broken on purpose
+  // Filled by OnlineAdapter::start, so that the worker reads nothing the stage may change:
+  model::ModelFile served;                   // the model it is judged against
+  std::optional<model::ModelFile> previous;  // first response, try_previous: the last session's model
 };
 
 /// The job of `kind` on the session so far (its windows, their online pseudo-labels). For an
@@ -91,7 +99,13 @@ struct OnlineResult {
   model::AdamState optimizer;
   double seconds = 0;
   std::string summary;
+  // A first response that tried the last session's model: the one not chosen, and why (the
+  // stage keeps it among the rejected, so that the choice can be scored afterwards).
+  std::optional<model::ModelFile> alternative;
+  std::string alternative_reason;   // which serves, and why (one sentence)
+  std::string alternative_verdict;  // the guard's, on the last session's model against the calibration's
 };
+
 
 class OnlineAdapter {
  public:
@@ -122,6 +136,11 @@ class OnlineAdapter {
   /// A new donning: the calibration model, as the next version, is what serves until the first
   /// response (a model adapted to another donning is no better a guess). Only while no job runs.
   const model::ModelFile& serve_calibration();
+  /// A new session: the served model, if adapted on the session that ended, becomes the one a
+  /// first response also tries (try_previous); forget_previous: there is none. Only while no job runs.
+  void keep_previous() { previous_ = served_; }
+  void forget_previous() { previous_.reset(); }
+  bool has_previous() const { return previous_.has_value(); }
   /// Whether the served weights and statistics are the calibration model's.
   bool serves_calibration() const { return serving_calibration_; }
   /// The running job stops at its next epoch (its result is failed, "stopped").
@@ -140,6 +159,7 @@ class OnlineAdapter {
   model::ModelFile calibration_;
   std::string calibration_path_;
   model::ModelFile served_;
+  std::optional<model::ModelFile> previous_;
   Dataset source_train_, source_val_;
   std::vector<Dataset> replay_;
   std::vector<double> prior_;
