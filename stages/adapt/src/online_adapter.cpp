@@ -159,6 +159,7 @@ void OnlineAdapter::work(OnlineJob job) {
                                          {"online_session", std::to_string(job.session)},
                                          {"online_judged_against", std::to_string(job.served.meta.model_version)}});
     r.candidate = model::to_model_file(*net, meta);
+    std::optional<double> candidate_source;  // measured already when the first response chose
     if (job.previous) {
       // The last session's model, with this session's statistics, shrunk towards its own (those
       // of the donning it served) as the calibration model's are towards the calibration's.
@@ -191,6 +192,7 @@ void OnlineAdapter::work(OnlineJob job) {
         r.summary = fmt::format("the model that served the last session ({}) with batch-norm statistics {:.0f} % of the way "
                                 "to those of {} session windows", base, 100 * bn.target_weight, job.train.size());
       }
+      candidate_source = choice.previous ? mc.candidate_source_accuracy : mc.current_source_accuracy;
       r.alternative = std::move(alt);
       r.alternative_reason = choice.reason;
       r.alternative_verdict = choice.verdict;
@@ -203,18 +205,20 @@ void OnlineAdapter::work(OnlineJob job) {
     const std::vector<std::int32_t> none(first ? job.train.size() : 0, -1);
     GuardMeasures m = measure_guard(*served, *net, source_val_, job.train, first ? none : job.pseudo);
     m.current_source_accuracy = source_accuracy_own_bn(job.served);
-    m.candidate_source_accuracy = source_accuracy_own_bn(r.candidate);
+    m.candidate_source_accuracy = candidate_source ? *candidate_source : source_accuracy_own_bn(r.candidate);
     m.start_source_accuracy = cfg_.start_bound ? start_accuracy_ : -1;
     if (job.held_out.size() > 0) {
       // Stability on the windows the method did not see; class shares over the whole session
       // so far, since a few seconds hold only a few gestures and their shares say nothing.
       m.target = true;
-      const Examples all = first ? job.train : concat_examples(job.train, job.held_out);
       m.served_target = measure_target(*served, job.held_out, cfg_.evidence, prior_);
       m.candidate_target = measure_target(*net, job.held_out, cfg_.evidence, prior_);
-      m.served_target.prior_distance = measure_target(*served, all, cfg_.evidence, prior_).prior_distance;
-      m.candidate_target.prior_distance = measure_target(*net, all, cfg_.evidence, prior_).prior_distance;
-      m.prior_floor = prior_distance_floor(cfg_.calibration_labels, prior_, all.size());
+      if (!first) {  // a first response's held-out windows are the whole session already
+        const Examples all = concat_examples(job.train, job.held_out);
+        m.served_target.prior_distance = measure_target(*served, all, cfg_.evidence, prior_).prior_distance;
+        m.candidate_target.prior_distance = measure_target(*net, all, cfg_.evidence, prior_).prior_distance;
+      }
+      m.prior_floor = prior_distance_floor(cfg_.calibration_labels, prior_, job.rows);  // the session so far
       m.served_target.argmax.clear();
       m.candidate_target.argmax.clear();
     }

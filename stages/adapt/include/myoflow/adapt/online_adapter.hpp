@@ -106,7 +106,6 @@ struct OnlineResult {
   std::string alternative_verdict;  // the guard's, on the last session's model against the calibration's
 };
 
-
 class OnlineAdapter {
  public:
   /// calibration_path: where the calibration model was read (its optimiser <path>.adam is
@@ -140,7 +139,6 @@ class OnlineAdapter {
   /// first response also tries (try_previous); forget_previous: there is none. Only while no job runs.
   void keep_previous() { previous_ = served_; }
   void forget_previous() { previous_.reset(); }
-  bool has_previous() const { return previous_.has_value(); }
   /// Whether the served weights and statistics are the calibration model's.
   bool serves_calibration() const { return serving_calibration_; }
   /// The running job stops at its next epoch (its result is failed, "stopped").
