@@ -72,4 +72,69 @@ TEST_CASE("an adapt killed while it trains resumes from its store and never serv
     if (e.path().extension() == ".myom") run_tool(dir, "info-" + e.path().stem().string(), {"model", "info", e.path().string()});
 }
 
+// Killed while the model it adapted on this session serves: the respawned stage knows that model
+// for what it is. It runs no first response over it for the rest of the session, and at the next
+// session (a new day, a new donning) it is the last session's model that a first response tries
+// beside the calibration model's (previous_model=evidence).
+TEST_CASE("an adapt killed while its adapted model serves keeps it after the restart and tries it at the next session") {
+  const std::string dir = fresh_dir("fault-adapt-kill-previous");
+  const std::string kanoga = "kanoga:" + std::string(MYOFLOW_SOURCE_DIR) + "/data/bundled/kanoga?subject=1&day=";
+  for (const char* tool : {"train", "extract"}) {
+    std::vector<std::string> args = {tool, "--source", kanoga + "1", "--features", "tsd", "--filter", "none"};
+    if (std::string(tool) == "train")
+      args.insert(args.end(), {"--arch", "tsd-dnn", "--max-epochs", "20", "--out", dir + "/m.myom"});
+    else
+      args.insert(args.end(), {"--out", dir + "/src"});
+    run_tool(dir, tool, args);
+  }
+  const std::string store = dir + "/store";
+  // One adaptation per day (start:10, then not again within 48 s), accepted whatever it scores:
+  // this is about what a restart knows, not about the guard.
+  Launch l(dir, std::string(MYOFLOW_SOURCE_DIR) + "/pipeline/graphs/kanoga-selfcal.yaml",
+           {"adapt.source=" + dir + "/src", "adapt.model_file=" + dir + "/m.myom", "adapt.store=" + store,
+            "infer.model_file=" + dir + "/m.myom", "infer_static.model_file=" + dir + "/m.myom", "adapt.method=scadann-bn",
+            "adapt.policy=start:10,every:1000", "adapt.max_epochs=3", "adapt.guard_max_drop=1",
+            "adapt.guard_max_prior_increase=1", "adapt.guard_min_agreement=0", "adapt.guard_min_class_ratio=0",
+            "ingest.source=" + kanoga + "2,3", "ingest.pace=x2"});
+
+  const std::string adapt_log = l.work + "/adapt.log";
+  REQUIRE_MESSAGE(wait_for_text(adapt_log, "adaptation 1 (every): scadann-bn", 120), text_of(adapt_log) << l.state());
+  const std::string started = text_of(adapt_log);
+  REQUIRE_MESSAGE(started.find("of session 2 ") != std::string::npos, started);
+  // Its outcome, then the kill, well before day 3 (24 s of day 2 at x2).
+  const auto deadline = now_ns() + 60'000'000'000LL;
+  std::string before;
+  while ((before = logged_since(text_of(adapt_log), started)).find("published model") == std::string::npos) {
+    REQUIRE_MESSAGE(now_ns() < deadline, text_of(adapt_log));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const pid_t adapt = pid_of("myoflow-adapt");
+  REQUIRE(adapt > 0);
+  ::kill(adapt, SIGKILL);
+  before = text_of(adapt_log);
+  REQUIRE_MESSAGE(before.find("new session 3") == std::string::npos, before);
+  const std::string published = match(logged_since(before, started), R"(published model v(\d+) )");
+
+  const auto code = l.process.wait(240);
+  REQUIRE_MESSAGE(code.has_value(), l.state());
+  const std::string resumed = logged_since(text_of(adapt_log), before);
+  REQUIRE_MESSAGE(*code == 0, text_of(l.log) << resumed);
+  CHECK(text_of(l.log).find("adapt exited with 137: respawn 1") != std::string::npos);
+  CHECK_MESSAGE(resumed.find("the served v" + published + " was adapted on session 2, which resumes") != std::string::npos,
+                resumed);
+  // No first response over it for the rest of day 2: the only ones are day 3's.
+  const auto day3 = resumed.find("new session 3");
+  REQUIRE_MESSAGE(day3 != std::string::npos, resumed);
+  CHECK_MESSAGE(!std::regex_search(resumed.substr(0, day3), std::regex(R"(first response \d+ \()")), resumed);
+  // Day 3's first response tried it beside the calibration model's, and kept the one not chosen.
+  CHECK_MESSAGE(resumed.find("the last session's model ", day3) != std::string::npos, resumed);
+  CHECK(resumed.find("the one not chosen is kept as", day3) != std::string::npos);
+  bool built_on_it = false;  // a first response's meta names the model it was built on
+  for (const char* sub : {"/models", "/rejected"})
+    for (const auto& e : fs::directory_iterator(store + sub))
+      if (e.path().extension() == ".myom" && text_of(e.path().string()).find("previous v" + published) != std::string::npos)
+        built_on_it = true;
+  CHECK(built_on_it);
+}
+
 }  // TEST_SUITE

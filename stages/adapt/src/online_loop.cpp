@@ -409,6 +409,15 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
   for (const auto& why : skipped) log::warn("earlier session not used: {}", why);
   // Resumed: the stored session's id says which donning of which header session it is.
   s.tracker.emplace(std::move(detector), c.detect, s.session.id);
+  // Resumed while a model adapted on this session serves: no first response replaces it, and at
+  // the next session it is the last session's model a first response may try (previous_model).
+  const std::string* kind = served.meta.find_extra("online_kind");
+  const std::string* of = served.meta.find_extra("online_session");
+  if (kind && of && *kind == "adaptation" && *of == std::to_string(s.session.id) && !s.session.windows.empty()) {
+    s.adapted_serves = true;
+    log::info("the served v{} was adapted on session {}, which resumes: it keeps serving it", served.meta.model_version,
+              s.session.id);
+  }
   s.next_sync = now_ns() + 1'000'000'000;
   s.session_start_ns = now_ns();
 }
