@@ -3,7 +3,7 @@
 # streamed unlabelled through the live graph, each day a new session and a new donning. relabel
 # restarts per day; adapt serves the calibration model again at each new day, publishes a first
 # response after 5 s of the day's data (its batch-norm statistics), then adapts the calibration
-# model on the day so far after 10 s and every 10 s (policy start:10,every:10), each candidate
+# model on the day so far after 10 s and every 5 s (policy start:10,every:5), each candidate
 # swapped in while the day streams; a day's pseudo-labels join the replay side for the later days.
 # A second infer serves the day-1 model unchanged (no model updates reach it), so the two sinks
 # print the served and the no-recalibration accuracy side by side, with the versions swapped:
@@ -34,7 +34,7 @@ nodes:
     params: { features: features, predictions: predictions, labels: labels, model: model,
               features.depth: 256, predictions.depth: 256, labels.depth: 256,
               source: models/kanoga-s1-day1, model_file: models/kanoga-s1-day1.myom, store: models/kanoga-s1-store,
-              method: scadann, policy: "start:10,every:10", max_epochs: 30, min_windows: 200,
+              method: scadann, policy: "start:10,every:5", max_epochs: 30, min_windows: 200,
               window_s: 0.5, max_unstable_s: 1, look_back_s: 0.25 }
     respawn: on-failure
     required: false

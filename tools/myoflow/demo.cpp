@@ -83,8 +83,10 @@ Profile profile_of(const DemoOptions& o) {
     const std::string k = "kanoga:" + bundled_kanoga_root() + "?subject=1&day=";
     // x4: a day (48 s of data) streams in 12 s. Each day is a new donning: the first response
     // (the calibration model with the day's batch-norm statistics) serves after 5 s of its data,
-    // then SCADANN adapts the calibration model on the day so far, after 10 s and every 10 s.
-    p = {k + "1", k + "2,3&order=shuffled", "start:10,every:10", "x4", 30, false, {"--filter", "none"},
+    // then SCADANN adapts the calibration model on the day so far, after 10 s and every 5 s: a
+    // served model lags the day by the interval plus a training, which on a 48-s day of 1.4-s
+    // gestures is what the early seconds lose (docs/results.md, "How often to adapt").
+    p = {k + "1", k + "2,3&order=shuffled", "start:10,every:5", "x4", 30, false, {"--filter", "none"},
          {{"filter", "none"}, {"window_ms", "150"}, {"hop_ms", "50"}},
          {{"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}},
          {{"min_windows", "200"}, {"window_s", "0.5"}, {"max_unstable_s", "1"}, {"look_back_s", "0.25"}}};

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   demo_cmd->add_option("--policy", demo.policy,
                        "when adapt adapts: start:<s>,every:<s> or every:<s> (seconds of the session's data), end, command, "
-                       "session (default: every:60, or start:10,every:10)");
+                       "session (default: every:60, or start:10,every:5)");
   demo_cmd->add_option("--epochs", demo.epochs, "epochs per training phase of an adaptation (default: 5, or 30)");
   demo_cmd->add_option("--timeout", demo.timeout_s, "seconds before the graph is stopped if the stream has not ended")
       ->capture_default_str();

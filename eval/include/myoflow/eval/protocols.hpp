@@ -35,7 +35,7 @@ struct ProtocolOptions {
   std::string paper_dir;  // the paper's tables (<protocol>.csv); "": none printed beside ours
   std::string out_dir = "results/evaluate";
   std::string pace = "x4";                   // kanoga-live: the ingest's pace
-  std::string policy = "start:10,every:10";  // kanoga-live: adapt.policy
+  std::string policy = "start:10,every:5";   // kanoga-live: adapt.policy
   std::vector<std::string> adapt_params;     // kanoga-live: more adapt parameters, key=value
 };
 
