@@ -10,7 +10,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -119,6 +121,13 @@ struct Launch {
       // Appended piece by piece: GCC 12 misreads a chain of + here as an overlapping copy.
       text.append("\n").append(e.path().filename().string()).append(" (last lines):\n").append(t, at);
     }
+    // With --status-every, each node's last counters say which one stopped taking messages.
+    std::map<std::string, std::string> status;
+    std::istringstream view(text_of(out));
+    for (std::string line; std::getline(view, line);)
+      if (line.rfind("status ", 0) == 0) status[line.substr(7, line.find(' ', 7) - 7)] = line;
+    if (!status.empty()) text += "\nlast status lines:";
+    for (const auto& [node, line] : status) text.append("\n").append(line);
     text += "\nstill running:";
     for (const auto& [pid, name] : processes(""))
       text.append(" ").append(name).append("(").append(std::to_string(pid)).append(")");
