@@ -79,14 +79,9 @@ TEST_CASE("an adapt killed while it trains resumes from its store and never serv
 TEST_CASE("an adapt killed while its adapted model serves keeps it after the restart and tries it at the next session") {
   const std::string dir = fresh_dir("fault-adapt-kill-previous");
   const std::string kanoga = "kanoga:" + std::string(MYOFLOW_SOURCE_DIR) + "/data/bundled/kanoga?subject=1&day=";
-  for (const char* tool : {"train", "extract"}) {
-    std::vector<std::string> args = {tool, "--source", kanoga + "1", "--features", "tsd", "--filter", "none"};
-    if (std::string(tool) == "train")
-      args.insert(args.end(), {"--arch", "tsd-dnn", "--max-epochs", "20", "--out", dir + "/m.myom"});
-    else
-      args.insert(args.end(), {"--out", dir + "/src"});
-    run_tool(dir, tool, args);
-  }
+  run_tool(dir, "train", {"train", "--source", kanoga + "1", "--features", "tsd", "--filter", "none", "--arch", "tsd-dnn",
+                          "--max-epochs", "20", "--out", dir + "/m.myom"});
+  run_tool(dir, "extract", {"extract", "--source", kanoga + "1", "--features", "tsd", "--filter", "none", "--out", dir + "/src"});
   const std::string store = dir + "/store";
   // One adaptation per day (start:10, then not again within 48 s), accepted whatever it scores:
   // this is about what a restart knows, not about the guard.
