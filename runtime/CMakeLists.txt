@@ -16,6 +16,7 @@ add_library(myoflow_runtime
   src/params.cpp
   src/process.cpp
   src/roudi.cpp
+  src/roudi_watch.cpp
   src/roudi_config.cpp
   src/scheduling.cpp
   src/seq_tracker.cpp

@@ -67,7 +67,8 @@ doctest_discover_tests(myoflow_integration_tests TEST_PREFIX "integration: "
 # Fault tests: kill a stage, RouDi, adapt or the launcher mid-run; a slow subscriber; a soak of
 # the whole graph (MYOFLOW_SOAK_S seconds, default 60). Isolated like the integration tests.
 add_executable(myoflow-fault-probe fault/probe.cpp)
-target_link_libraries(myoflow-fault-probe PRIVATE myoflow::runtime)
+find_package(iceoryx_posh REQUIRED)  # die-locked reaches a port's mutex through the C++ runtime
+target_link_libraries(myoflow-fault-probe PRIVATE myoflow::runtime iceoryx_posh::iceoryx_posh)
 myoflow_warnings(myoflow-fault-probe)
 file(GLOB MYOFLOW_FAULT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fault/*_test.cpp)
 add_executable(myoflow_fault_tests $<TARGET_OBJECTS:myoflow_test_main> ${MYOFLOW_FAULT_TESTS})

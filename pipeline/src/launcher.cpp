@@ -28,6 +28,7 @@
 #include "myoflow/runtime/log.hpp"
 #include "myoflow/runtime/process.hpp"
 #include "myoflow/runtime/roudi.hpp"
+#include "myoflow/runtime/roudi_watch.hpp"
 #include "myoflow/runtime/scheduling.hpp"
 #include "myoflow/runtime/text.hpp"
 #include "cpu_latency_hold.hpp"
@@ -207,6 +208,11 @@ void report(const PreflightResult& p, bool quiet) {
 // RouDi declares a client dead that misses its keep-alives, and every client waits on RouDi to
 // connect: under a CPU hog it must not be the process that waits. Its threads run by the time it
 // is ready, so each is placed (SCHED_FIFO at settings.roudi_priority, else nice -10, else as is).
+// RouDi's discovery thread wakes every 100 ms. Asleep without a wake-up for 5 s (50 rounds) it is
+// blocked on a mutex that a killed client left locked (roudi_watch.hpp), not waiting for a live
+// client, which holds a port's mutex for microseconds even when starved.
+constexpr double roudi_wedged_s = 5;
+
 runtime::Roudi start_roudi(const std::vector<runtime::Mempool>& pools, const std::string& log_dir, const Graph& g) {
   runtime::Roudi roudi = runtime::Roudi::start(pools, log_dir, 10, g.shm_group);
   if (g.roudi_priority > 0) {
@@ -332,7 +338,17 @@ int launch(const Graph& given, const LaunchOptions& o) {
     if (n->host == host) nodes.push_back({n, id, {}, 0, {}, false});
   }
   pid_t roudi_pid = roudi.pid();
+  runtime::RoudiWatch roudi_watch(roudi_pid);  // a RouDi we started: one we cannot restart is not watched
   int roudi_restarts = 0;
+  auto roudi_wedged = [&] {
+    const double blocked = roudi_watch.blocked_s(runtime::now_ns());
+    return blocked >= roudi_wedged_s ? std::optional<double>(blocked) : std::nullopt;
+  };
+  auto wedged_text = [](double blocked) {
+    return fmt::format("is wedged: its discovery thread has been blocked for {:.1f} s, on a port's mutex that a killed "
+                       "client left locked (iceoryx 2.0.3's are not robust), and no port connects or is removed any more",
+                       blocked);
+  };
   auto save_state = [&] {
     std::vector<std::pair<std::string, pid_t>> pids;
     for (const auto& r : nodes)
@@ -358,7 +374,18 @@ int launch(const Graph& given, const LaunchOptions& o) {
       b->restarts = r.restarts;
     }
     save_state();
-    if (!r.process.wait_ready(30)) {
+    // In steps, watching RouDi: a node cannot register with a wedged RouDi, and would only time out.
+    bool ready = false;
+    for (int step = 0; step < 120 && !ready; ++step) {
+      ready = r.process.wait_ready(0.25);
+      if (ready || r.process.wait(0)) break;
+      if (roudi_wedged()) {
+        log::error("{} cannot register: RouDi (pid {}) no longer answers", r.node->id, roudi_pid);
+        r.process.stop(0);
+        return false;
+      }
+    }
+    if (!ready) {
       // The graph ends with the node's own exit code when it died (65: bad data, 78: config, ...).
       const auto code = r.process.wait(2);
       throw Error(code && *code != 0 ? static_cast<Exit>(*code) : Exit::unavailable,
@@ -369,6 +396,7 @@ int launch(const Graph& given, const LaunchOptions& o) {
     if (auto* b = board.find(r.node->id); b != nullptr && b->state == "starting") b->state = "running";
     if (!o.quiet) log::info("{} ready (pid {}, stage {})", r.node->id, r.process.pid(), r.node->stage);
     view.interrupted();
+    return true;
   };
   auto set_exit = [&](const Running& r) {
     if (auto* b = board.find(r.node->id); b != nullptr && r.exit_code) {
@@ -376,15 +404,16 @@ int launch(const Graph& given, const LaunchOptions& o) {
       b->state = *r.exit_code == 0 ? "exited" : "failed";
     }
   };
-  // RouDi we started died: iceoryx 2.0 clients never reconnect (and a new RouDi's clients never
-  // meet the old ones), so every node still running is stopped and started again, downstream
-  // first, against a new RouDi. A source starts its stream again. Returns false after 3 times.
-  auto restart_roudi = [&](int died) {
-    log::error("RouDi (pid {}) died ({}); iceoryx 2.0 cannot reconnect its clients: restarting RouDi and every running "
-               "node ({} of 3)", roudi_pid, died > 128 ? fmt::format("killed by signal {}", died - 128)
-                                                       : fmt::format("exit code {}", died), roudi_restarts + 1);
+  // RouDi we started died or is wedged: iceoryx 2.0 clients never reconnect (and a new RouDi's
+  // clients never meet the old ones), so every node still running is stopped and started again,
+  // downstream first, against a new RouDi. A source starts its stream again. A wedged RouDi is
+  // killed first: its own shutdown would wait for the blocked thread. Returns false after 3 times.
+  auto restart_roudi = [&](const std::string& what) {
+    log::error("RouDi (pid {}) {}; iceoryx 2.0 cannot reconnect its clients: restarting RouDi and every running node "
+               "({} of 3)", roudi_pid, what, roudi_restarts + 1);
     view.interrupted();
     if (++roudi_restarts > 3) return false;
+    roudi.kill();
     for (auto it = nodes.rbegin(); it != nodes.rend(); ++it)
       if (!it->done) it->process.signal(SIGTERM);
     for (auto& r : nodes)
@@ -394,12 +423,13 @@ int launch(const Graph& given, const LaunchOptions& o) {
       log::warn("removed {} iceoryx socket/lock file(s) the stopped nodes left in /tmp", removed.size());
     roudi = start_roudi(pre.pools, log_dir, g);
     roudi_pid = roudi.pid();
+    roudi_watch = runtime::RoudiWatch(roudi_pid);
     log::info("started a new RouDi (pid {}, log {})", roudi_pid, roudi.log_path());
     start_monitor();
     for (auto& r : nodes)
       if (!r.done) {
         ++r.restarts;
-        start(r);
+        if (!start(r)) return false;
       }
     return true;
   };
@@ -423,8 +453,10 @@ int launch(const Graph& given, const LaunchOptions& o) {
   };
 
   int worst = 0;
+  std::int64_t next_watch_ns = 0;
   try {
-    for (auto& r : nodes) start(r);
+    for (auto& r : nodes)
+      if (!start(r)) throw Error(Exit::unavailable, "RouDi stopped working while the graph started (see above)");
     const std::int64_t deadline = o.timeout_s > 0 ? runtime::now_ns() + static_cast<std::int64_t>(o.timeout_s * 1e9) : 0;
     // Once every required node has ended, the others get optional_grace_s to finish (adapt's
     // last adaptation); one that cannot end (respawned after its inputs' end of stream went by)
@@ -455,15 +487,24 @@ int launch(const Graph& given, const LaunchOptions& o) {
         worst = std::max(worst, static_cast<int>(Exit::unavailable));
         break;
       }
-      if (roudi_pid > 0)
-        if (const auto died = roudi.exited()) {
-          if (!restart_roudi(*died)) {
-            stop_all("RouDi died a fourth time");
+      if (roudi_pid > 0) {
+        std::string what;
+        if (const auto died = roudi.exited())
+          what = fmt::format("died ({})", *died > 128 ? fmt::format("killed by signal {}", *died - 128)
+                                                      : fmt::format("exit code {}", *died));
+        else if (const std::int64_t now = runtime::now_ns(); now >= next_watch_ns) {
+          next_watch_ns = now + 250'000'000;
+          if (const auto blocked = roudi_wedged()) what = wedged_text(*blocked);
+        }
+        if (!what.empty()) {
+          if (!restart_roudi(what)) {
+            stop_all("RouDi died or stopped working a fourth time");
             worst = std::max(worst, static_cast<int>(Exit::tempfail));
             break;
           }
           continue;
         }
+      }
       for (auto& r : nodes) {
         if (r.done) continue;
         const auto code = r.process.wait(0);
@@ -478,7 +519,11 @@ int launch(const Graph& given, const LaunchOptions& o) {
           if (auto* b = board.find(r.node->id)) b->state = "respawning";
           std::this_thread::sleep_for(std::chrono::milliseconds(backoff_ms));
           ++r.restarts;
-          start(r);
+          if (!start(r) && !restart_roudi(wedged_text(roudi_wedged().value_or(roudi_wedged_s)))) {
+            stop_all("RouDi died or stopped working a fourth time");
+            worst = std::max(worst, static_cast<int>(Exit::tempfail));
+            break;
+          }
           continue;
         }
         r.done = true;

@@ -105,4 +105,8 @@ void Roudi::stop(bool settle) noexcept {
   }
 }
 
+void Roudi::kill() noexcept {
+  if (process_.pid() > 0) process_.stop(0);
+}
+
 }  // namespace myoflow::runtime

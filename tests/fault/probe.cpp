@@ -10,9 +10,17 @@
 //               `interval t_s=.. n=.. gaps=.. e2e_p50_us=.. e2e_p99_us=..` on stdout, the end-to-end
 //               latency of that interval only (from the first trace entry's t_in to the take),
 //               so a soak can compare the start of a run with its end.
+//   role=die-locked  what a client killed in the middle of a publish leaves behind, on demand:
+//               offers a publisher on `topic`, takes the mutex of its port (as a publish does,
+//               in shared memory) and dies by SIGKILL holding it. iceoryx 2.0.3's mutexes are not
+//               robust, so RouDi blocks on it when it removes this process (roudi_watch.hpp).
 
 #include <cinttypes>
+#include <csignal>
 #include <thread>
+
+#include "iceoryx_posh/internal/popo/ports/publisher_port_data.hpp"
+#include "iceoryx_posh/runtime/posh_runtime.hpp"
 
 #include "myoflow/runtime/clock.hpp"
 #include "myoflow/runtime/error.hpp"
@@ -29,7 +37,7 @@ namespace {
 std::vector<ParamSpec> specs() {
   auto s = port_params("topic", "probe", "the topic under test", "in", "$type");
   s.insert(s.end(), {
-                        {"role", "watch", "pub, sub or watch"},
+                        {"role", "watch", "pub, sub, watch or die-locked"},
                         {"type", "Prediction", "watch: the topic's type (Prediction)"},
                         {"count", "1000", "pub: messages to publish"},
                         {"rate_hz", "1000", "pub: messages per second"},
@@ -129,12 +137,30 @@ void watch(Node& node) {
   fmt::print("watch: received={} gaps={} end={}\n", in.counters().messages, in.counters().seq.gaps(), end ? 1 : 0);
 }
 
+void die_locked(Node& node) {
+  const std::string& topic = node.params().str("topic");
+  // The iceoryx C++ runtime this node's C binding created: its port data is what RouDi locks.
+  auto& runtime = iox::runtime::PoshRuntime::getInstance();
+  const iox::capro::IdString_t instance(iox::cxx::TruncateToCapacity, topic.c_str());
+  iox::popo::PublisherPortData* port = runtime.getMiddlewarePublisher({"myoflow", instance, "die-locked"});
+  if (port == nullptr) throw Error(Exit::unavailable, "RouDi gave no publisher port for '{}'", topic);
+  // Once RouDi has seen the offer, its removal of this process goes through the port's mutex.
+  const std::int64_t deadline = now_ns() + 5'000'000'000;
+  while (!port->m_offered.load() && now_ns() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!port->m_offered.load()) throw Error(Exit::unavailable, "RouDi did not see the offer of '{}' within 5 s", topic);
+  node.ready();
+  port->m_chunkSenderData.lock();
+  log::info("holding the mutex of the publisher port on '{}': SIGKILL", topic);
+  std::raise(SIGKILL);
+}
+
 void run(Node& node) {
   const std::string& role = node.params().str("role");
   if (role == "pub") return pub(node);
   if (role == "sub") return sub(node);
   if (role == "watch") return watch(node);
-  throw Error(Exit::usage, "role={} is not one of pub, sub, watch", role);
+  if (role == "die-locked") return die_locked(node);
+  throw Error(Exit::usage, "role={} is not one of pub, sub, watch, die-locked", role);
 }
 
 }  // namespace

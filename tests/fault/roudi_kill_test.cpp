@@ -3,7 +3,9 @@
 // - stages notice that the RouDi they registered with is gone, say so, and exit with 75 (start
 //   me again) within a second or so: they neither hang nor spin;
 // - a launcher that started RouDi notices at once, starts a new RouDi and every node again, and
-//   the graph runs to its end.
+//   the graph runs to its end;
+// - a RouDi wedged by a client that died holding a port's mutex (it neither exits nor answers)
+//   is noticed by the launcher from its discovery thread and replaced the same way.
 
 #include "fault.hpp"
 
@@ -68,6 +70,41 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
   for (const char* node : {"sink", "features", "filter", "ingest"})
     CHECK_MESSAGE(count_of(log, std::string(node) + " ready (pid") == 2, node << ":\n" << log);
   // The second run's stream went through to its end with nothing lost on the way.
+  const std::string report = last_report(l.node_out("sink"));
+  CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
+  CHECK(report.find("stopped before end of stream") == std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(processes("myoflow").empty());
+  CHECK(processes("iox-roudi").empty());
+}
+
+TEST_CASE("a launcher whose RouDi is wedged by a client that died holding a port's mutex replaces it, and the graph runs to its end") {
+  // The probe does on demand what a SIGKILL in the middle of a publish does by chance (a filter
+  // killed mid-run, about 1 time in 100 here): it dies holding its port's mutex, and RouDi blocks
+  // on that mutex for good when it removes the dead process 1.5 s later.
+  const std::string dir = fresh_dir("fault-roudi-wedge");
+  Launch l(dir, write_graph(dir, "roudi-wedge", graph), {});
+  REQUIRE_MESSAGE(l.wait_ready("ingest"), text_of(l.log));
+  REQUIRE_MESSAGE(wait_for_text(l.work + "/sink.log", " msg/s", 30), l.node_log("sink"));
+  const pid_t roudi = pid_of("iox-roudi");
+  REQUIRE(roudi > 0);
+  myoflow::runtime::ChildProcess::Options po;
+  po.stderr_path = dir + "/probe.log";
+  auto probe = myoflow::runtime::ChildProcess::spawn({bin("myoflow-fault-probe"), "name=probe", "stage_id=9", "role=die-locked",
+                                             "topic=wedge"}, po);
+  const auto died = probe.wait(20);
+  REQUIRE_MESSAGE(died.has_value(), text_of(dir + "/probe.log"));
+  REQUIRE_MESSAGE(*died == 128 + SIGKILL, text_of(dir + "/probe.log"));
+
+  const auto code = l.process.wait(120);
+  REQUIRE_MESSAGE(code.has_value(), l.state());
+  const std::string log = text_of(l.log);
+  REQUIRE_MESSAGE(*code == 0, log);
+  CHECK(log.find("RouDi (pid " + std::to_string(roudi) + ") is wedged: its discovery thread has been blocked") !=
+        std::string::npos);
+  CHECK(log.find("started a new RouDi (pid") != std::string::npos);
+  for (const char* node : {"sink", "features", "filter", "ingest"})
+    CHECK_MESSAGE(count_of(log, std::string(node) + " ready (pid") == 2, node << ":\n" << log);
   const std::string report = last_report(l.node_out("sink"));
   CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
   CHECK(report.find("stopped before end of stream") == std::string::npos);

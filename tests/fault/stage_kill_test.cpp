@@ -50,6 +50,24 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
   const std::string launch_log = text_of(l.log);
   REQUIRE_MESSAGE(*code == 0, launch_log);
   CHECK(launch_log.find("filter exited with 137: respawn 1") != std::string::npos);
+  if (launch_log.find(") is wedged: ") != std::string::npos) {
+    // The kill landed while the filter held a port's mutex (about 1 run in 100 here): RouDi then
+    // blocked on it, and the launcher replaced RouDi and every node (fault.roudi_kill tests this
+    // on demand). What must hold then: the graph's second run went through to its end.
+    MESSAGE("the kill left a port's mutex locked; RouDi and the graph were started again");
+    CHECK(count_of(launch_log, "filter ready (pid") == 3);
+    const std::string ingest = l.node_log("ingest");
+    const std::string last_run = ingest.substr(ingest.rfind(" ready: "));
+    CHECK(match(last_run, R"(published \d+ blocks of (\d+) recordings)") == "11");
+    CHECK(match(last_run, R"(of signal, (\d+) dropped\))") == "0");
+    const std::string report = last_report(l.node_out("sink"));
+    CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
+    CHECK(report.find("stopped before end of stream") == std::string::npos);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    CHECK(processes("myoflow").empty());
+    CHECK(processes("iox-roudi").empty());
+    return;
+  }
   CHECK(count_of(launch_log, "filter ready (pid") == 2);
 
   // Downstream: the features stage saw its input's publisher start again, counted it as a gap

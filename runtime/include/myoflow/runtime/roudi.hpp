@@ -45,6 +45,10 @@ class Roudi {
   /// SIGTERM (RouDi then removes its segments and sockets). Waits 2 s first if asked: RouDi
   /// aborts when stopped within ~1.5 s of a client's death (iceoryx 2.0.3).
   void stop(bool settle = true) noexcept;
+  /// SIGKILL and reap, for a RouDi that no longer works (RoudiWatch): one whose discovery thread
+  /// is blocked would hang in its own shutdown. It leaves its segments and socket, which the
+  /// next RouDi replaces.
+  void kill() noexcept;
   const std::string& log_path() const noexcept { return log_path_; }
   pid_t pid() const noexcept { return process_.pid(); }  // -1 when not started here
   /// Started here and exited (killed, crashed): its exit code (128 + signal); else nullopt.
