@@ -69,6 +69,10 @@ double RoudiWatch::blocked_s(std::int64_t now_ns) noexcept {
       if (tid_ <= 0) return 0;
       since_ns_ = now_ns;
     }
+    // A gap between two looks (the watcher stopped, or the whole machine paused) is no evidence:
+    // the thread may not have had its turn yet since the watcher came back.
+    if (now_ns - last_look_ns_ > 1'000'000'000) since_ns_ = now_ns;
+    last_look_ns_ = now_ns;
     char state = '?';
     std::uint64_t switches = 0;
     if (!read_thread(pid_, tid_, state, switches)) return 0;

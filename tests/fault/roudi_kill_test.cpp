@@ -80,7 +80,7 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
 
 TEST_CASE("a launcher whose RouDi is wedged by a client that died holding a port's mutex replaces it, and the graph runs to its end") {
   // The probe does on demand what a SIGKILL in the middle of a publish does by chance (a filter
-  // killed mid-run, about 1 time in 100 here): it dies holding its port's mutex, and RouDi blocks
+  // killed mid-run: 2 runs of about 155 here): it dies holding its port's mutex, and RouDi blocks
   // on that mutex for good when it removes the dead process 1.5 s later.
   const std::string dir = fresh_dir("fault-roudi-wedge");
   Launch l(dir, write_graph(dir, "roudi-wedge", graph), {});

@@ -51,7 +51,7 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
   REQUIRE_MESSAGE(*code == 0, launch_log);
   CHECK(launch_log.find("filter exited with 137: respawn 1") != std::string::npos);
   if (launch_log.find(") is wedged: ") != std::string::npos) {
-    // The kill landed while the filter held a port's mutex (about 1 run in 100 here): RouDi then
+    // The kill landed while the filter held a port's mutex (2 runs of about 155 here): RouDi then
     // blocked on it, and the launcher replaced RouDi and every node (fault.roudi_kill tests this
     // on demand). What must hold then: the graph's second run went through to its end.
     MESSAGE("the kill left a port's mutex locked; RouDi and the graph were started again");

@@ -62,6 +62,25 @@ TEST_CASE("a discovery thread blocked on a mutex is blocked for as long as it wa
   t.join();
 }
 
+TEST_CASE("after a gap of more than a second between two looks the count starts again") {
+  // The watcher stopped (SIGSTOP) or the machine paused: the thread may not have had its turn.
+  std::mutex held;
+  held.lock();
+  std::thread t([&] {
+    pthread_setname_np(pthread_self(), "Mon+Discover");
+    std::lock_guard wait_here(held);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  RoudiWatch w(getpid());
+  const std::int64_t t0 = now_ns();
+  CHECK(w.blocked_s(t0) == 0);
+  CHECK(w.blocked_s(t0 + 900'000'000) == doctest::Approx(0.9));
+  CHECK(w.blocked_s(t0 + 3'000'000'000) == 0);
+  CHECK(w.blocked_s(t0 + 3'500'000'000) == doctest::Approx(0.5));
+  held.unlock();
+  t.join();
+}
+
 TEST_CASE("without such a thread, or without a process, nothing is blocked") {
   RoudiWatch none;
   CHECK(none.blocked_s(now_ns()) == 0);

@@ -23,6 +23,7 @@ class RoudiWatch {
 
   /// Seconds the discovery thread has been asleep without waking, at now_ns (CLOCK_MONOTONIC);
   /// 0 while it wakes, and 0 when it cannot be found (not an iceoryx 2.0 RouDi, no /proc, gone).
+  /// Call it at least once a second: after a longer gap the count starts again.
   double blocked_s(std::int64_t now_ns) noexcept;
 
  private:
@@ -30,6 +31,7 @@ class RoudiWatch {
   pid_t tid_ = -1;  // found on the first call
   std::uint64_t switches_ = 0;
   std::int64_t since_ns_ = 0;  // when switches_ last changed, or the thread last ran
+  std::int64_t last_look_ns_ = 0;
 };
 
 }  // namespace myoflow::runtime
