@@ -205,14 +205,15 @@ void report(const PreflightResult& p, bool quiet) {
   for (const auto& e : p.errors) log::error("preflight: {}", e);
 }
 
+// RouDi's discovery thread wakes every 100 ms. Asleep without a wake-up for 5 s (50 rounds) it is
+// blocked on a mutex that a killed client left locked (roudi_watch.hpp). A live client holds one
+// for microseconds, or for as long as it is kept off the CPU; kept off for 1.5 s, RouDi takes it
+// for dead and its ports are gone anyway (docs/reliability.md).
+constexpr double roudi_wedged_s = 5;
+
 // RouDi declares a client dead that misses its keep-alives, and every client waits on RouDi to
 // connect: under a CPU hog it must not be the process that waits. Its threads run by the time it
 // is ready, so each is placed (SCHED_FIFO at settings.roudi_priority, else nice -10, else as is).
-// RouDi's discovery thread wakes every 100 ms. Asleep without a wake-up for 5 s (50 rounds) it is
-// blocked on a mutex that a killed client left locked (roudi_watch.hpp), not waiting for a live
-// client, which holds a port's mutex for microseconds even when starved.
-constexpr double roudi_wedged_s = 5;
-
 runtime::Roudi start_roudi(const std::vector<runtime::Mempool>& pools, const std::string& log_dir, const Graph& g) {
   runtime::Roudi roudi = runtime::Roudi::start(pools, log_dir, 10, g.shm_group);
   if (g.roudi_priority > 0) {

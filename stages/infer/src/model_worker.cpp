@@ -1,5 +1,8 @@
 #include "myoflow/infer/model_worker.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <fmt/format.h>
 
 #include "myoflow/model/model_file.hpp"
@@ -56,7 +59,26 @@ void ModelWorker::drain() {
   cv_.wait(lock, [&] { return jobs_.empty() && !building_; });
 }
 
+namespace {
+
+// The worker inherits the stage's class, SCHED_FIFO in the shipped graphs. A build takes a few
+// ms, and FIFO does not share a CPU by time slices: at FIFO the build would hold a CPU from the
+// live stages at the same priority for all that time. At the normal class every live stage
+// preempts it, and the model in service goes on serving meanwhile.
+void run_at_normal_class() {
+  int policy = SCHED_OTHER;
+  sched_param p{};
+  if (pthread_getschedparam(pthread_self(), &policy, &p) != 0 || (policy != SCHED_FIFO && policy != SCHED_RR)) return;
+  p.sched_priority = 0;
+  if (pthread_setschedparam(pthread_self(), SCHED_OTHER, &p) != 0)  // lowering needs no privilege
+    log::warn("the model worker stays at the stage's real-time class: it could not leave it");
+}
+
+}  // namespace
+
 void ModelWorker::loop() {
+  pthread_setname_np(pthread_self(), "model-worker");  // top -H, and the test, find it by name
+  run_at_normal_class();
   std::unique_lock lock(m_);
   for (;;) {
     cv_.wait(lock, [&] { return quit_ || !jobs_.empty() || !retired_.empty(); });

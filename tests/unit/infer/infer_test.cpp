@@ -4,6 +4,12 @@
 
 #include <doctest/doctest.h>
 
+#include <dirent.h>
+#include <pthread.h>
+#include <sched.h>
+
+#include <fstream>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -129,6 +135,38 @@ TEST_CASE("an update whose bytes do not match its CRC is refused, and the worker
   w.drain();
   CHECK(w.ready() != nullptr);
   CHECK(w.buffer().capacity() >= good.size());
+}
+
+TEST_CASE("the model worker of a stage at SCHED_FIFO builds at the normal class") {
+  // The test's own thread is put at SCHED_FIFO for the constructor (the worker inherits it, as
+  // in a stage), then back. Without the privilege there is nothing to check.
+  int policy = SCHED_OTHER;
+  sched_param was{};
+  REQUIRE(pthread_getschedparam(pthread_self(), &policy, &was) == 0);
+  sched_param fifo{};
+  fifo.sched_priority = 1;
+  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &fifo) != 0) {
+    MESSAGE("SCHED_FIFO not allowed here (no CAP_SYS_NICE): not checked");
+    return;
+  }
+  int worker_policy = -1;
+  {
+    infer::ModelWorker w(6, 3, "td", 1);
+    REQUIRE(pthread_setschedparam(pthread_self(), policy, &was) == 0);
+    for (int tries = 0; tries < 200 && worker_policy != SCHED_OTHER; ++tries) {  // until it has named itself
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      DIR* d = opendir("/proc/self/task");
+      REQUIRE(d != nullptr);
+      while (const dirent* e = readdir(d)) {
+        std::ifstream comm(std::string("/proc/self/task/") + e->d_name + "/comm");
+        std::string name;
+        if (std::getline(comm, name) && name == "model-worker") worker_policy = sched_getscheduler(std::atoi(e->d_name));
+      }
+      closedir(d);
+    }
+    CHECK(offer(w, model_bytes(2), 2) != nullptr);  // and it still builds
+  }
+  CHECK(worker_policy == SCHED_OTHER);
 }
 
 }  // TEST_SUITE

@@ -2,6 +2,8 @@
 // The infer stage's model swaps: a received model is checked (CRC), parsed and built on a worker
 // thread, never on the window path, and retired models are destroyed there too. The window path
 // only copies the bytes out of the chunk, into a buffer the worker hands back once it is done.
+// The worker thread ("model-worker") runs at the normal class even when the stage runs at
+// SCHED_FIFO, so that a build never holds a CPU from the live path.
 //
 // Swap rules (what makes an update acceptable):
 //   - it parses as a model file and builds into a classifier (model_file.hpp, classifier.hpp);
