@@ -30,6 +30,25 @@ double watch_for_a_while(RoudiWatch& w) {
   return longest;
 }
 
+// A thread named as RouDi's discovery thread, blocked on a mutex until the end of its scope, as
+// a wedged RouDi's is.
+struct BlockedDiscoveryThread {
+  std::mutex held;
+  std::thread thread;
+  BlockedDiscoveryThread() {
+    held.lock();
+    thread = std::thread([this] {
+      pthread_setname_np(pthread_self(), "Mon+Discover");
+      std::lock_guard wait_here(held);
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // named, and waiting
+  }
+  ~BlockedDiscoveryThread() {
+    held.unlock();
+    thread.join();
+  }
+};
+
 }  // namespace
 
 TEST_SUITE("runtime.roudi_watch") {
@@ -48,37 +67,20 @@ TEST_CASE("a discovery thread that wakes every 100 ms is not blocked") {
 }
 
 TEST_CASE("a discovery thread blocked on a mutex is blocked for as long as it waits") {
-  std::mutex held;
-  held.lock();
-  std::thread t([&] {
-    pthread_setname_np(pthread_self(), "Mon+Discover");
-    std::lock_guard wait_here(held);
-  });
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  BlockedDiscoveryThread blocked;
   RoudiWatch w(getpid());
-  const double blocked = watch_for_a_while(w);
-  CHECK(blocked >= 1.0);
-  held.unlock();
-  t.join();
+  CHECK(watch_for_a_while(w) >= 1.0);
 }
 
 TEST_CASE("after a gap of more than a second between two looks the count starts again") {
   // The watcher stopped (SIGSTOP) or the machine paused: the thread may not have had its turn.
-  std::mutex held;
-  held.lock();
-  std::thread t([&] {
-    pthread_setname_np(pthread_self(), "Mon+Discover");
-    std::lock_guard wait_here(held);
-  });
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  BlockedDiscoveryThread blocked;
   RoudiWatch w(getpid());
   const std::int64_t t0 = now_ns();
   CHECK(w.blocked_s(t0) == 0);
   CHECK(w.blocked_s(t0 + 900'000'000) == doctest::Approx(0.9));
   CHECK(w.blocked_s(t0 + 3'000'000'000) == 0);
   CHECK(w.blocked_s(t0 + 3'500'000'000) == doctest::Approx(0.5));
-  held.unlock();
-  t.join();
 }
 
 TEST_CASE("without such a thread, or without a process, nothing is blocked") {
