@@ -151,6 +151,17 @@ inline std::string last_report(const std::string& out) {
   return at == std::string::npos ? out : out.substr(at);
 }
 
+/// After the launcher started the graph again (a new RouDi and every node): the second run's
+/// stream reached the sink to its end with nothing lost, and nothing of the graph still runs.
+inline void check_second_run_complete(const Launch& l) {
+  const std::string report = last_report(l.node_out("sink"));
+  CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
+  CHECK(report.find("stopped before end of stream") == std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(processes("myoflow").empty());
+  CHECK(processes("iox-roudi").empty());
+}
+
 /// What a node logged after `before` (the log at some moment): whether the launcher truncates
 /// or appends the log of a node it starts again.
 inline std::string logged_since(const std::string& log, const std::string& before) {

@@ -70,12 +70,7 @@ TEST_CASE("a launcher whose RouDi is killed starts a new RouDi and every node, a
   for (const char* node : {"sink", "features", "filter", "ingest"})
     CHECK_MESSAGE(count_of(log, std::string(node) + " ready (pid") == 2, node << ":\n" << log);
   // The second run's stream went through to its end with nothing lost on the way.
-  const std::string report = last_report(l.node_out("sink"));
-  CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
-  CHECK(report.find("stopped before end of stream") == std::string::npos);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  CHECK(processes("myoflow").empty());
-  CHECK(processes("iox-roudi").empty());
+  check_second_run_complete(l);
 }
 
 TEST_CASE("a launcher whose RouDi is wedged by a client that died holding a port's mutex replaces it, and the graph runs to its end") {
@@ -88,10 +83,10 @@ TEST_CASE("a launcher whose RouDi is wedged by a client that died holding a port
   REQUIRE_MESSAGE(wait_for_text(l.work + "/sink.log", " msg/s", 30), l.node_log("sink"));
   const pid_t roudi = pid_of("iox-roudi");
   REQUIRE(roudi > 0);
-  myoflow::runtime::ChildProcess::Options po;
+  ChildProcess::Options po;
   po.stderr_path = dir + "/probe.log";
-  auto probe = myoflow::runtime::ChildProcess::spawn({bin("myoflow-fault-probe"), "name=probe", "stage_id=9", "role=die-locked",
-                                             "topic=wedge"}, po);
+  auto probe = ChildProcess::spawn({bin("myoflow-fault-probe"), "name=probe", "stage_id=9", "role=die-locked", "topic=wedge"},
+                                   po);
   const auto died = probe.wait(20);
   REQUIRE_MESSAGE(died.has_value(), text_of(dir + "/probe.log"));
   REQUIRE_MESSAGE(*died == 128 + SIGKILL, text_of(dir + "/probe.log"));
@@ -105,12 +100,7 @@ TEST_CASE("a launcher whose RouDi is wedged by a client that died holding a port
   CHECK(log.find("started a new RouDi (pid") != std::string::npos);
   for (const char* node : {"sink", "features", "filter", "ingest"})
     CHECK_MESSAGE(count_of(log, std::string(node) + " ready (pid") == 2, node << ":\n" << log);
-  const std::string report = last_report(l.node_out("sink"));
-  CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
-  CHECK(report.find("stopped before end of stream") == std::string::npos);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  CHECK(processes("myoflow").empty());
-  CHECK(processes("iox-roudi").empty());
+  check_second_run_complete(l);
 }
 
 }  // TEST_SUITE

@@ -60,12 +60,7 @@ TEST_CASE("a filter killed with SIGKILL mid-run is respawned and the features st
     const std::string last_run = ingest.substr(ingest.rfind(" ready: "));
     CHECK(match(last_run, R"(published \d+ blocks of (\d+) recordings)") == "11");
     CHECK(match(last_run, R"(of signal, (\d+) dropped\))") == "0");
-    const std::string report = last_report(l.node_out("sink"));
-    CHECK(report.find("; 0 gaps, 0 out of order, 0 refused") != std::string::npos);
-    CHECK(report.find("stopped before end of stream") == std::string::npos);
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    CHECK(processes("myoflow").empty());
-    CHECK(processes("iox-roudi").empty());
+    check_second_run_complete(l);
     return;
   }
   CHECK(count_of(launch_log, "filter ready (pid") == 2);
