@@ -20,6 +20,12 @@ void adabn(model::Network& net, const Examples& target, const AdaBnConfig& cfg) 
     if (!(cfg.target_weight > 0.0 && cfg.target_weight <= 1.0))
       throw Error(Exit::usage, "adabn: target_weight {} must lie in (0, 1]", cfg.target_weight);
     net.set_dropout(0.0f);
+    if (cfg.shifted_from != nullptr && cfg.target_weight < 1.0) {
+      // The share the target's own statistics do not get starts from the source at its offset.
+      const Examples moved = shifted_source(*cfg.shifted_from, target, predicted_classes(net, target), net.n_classes());
+      net.set_bn_momentum(1.0);
+      net.forward(moved.x.data(), moved.size(), model::Mode::train);
+    }
     net.set_bn_momentum(cfg.target_weight);  // PyTorch's convention: new = (1 - m) old + m batch
     net.forward(target.x.data(), target.size(), model::Mode::train);
   } else {

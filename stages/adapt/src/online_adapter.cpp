@@ -110,10 +110,14 @@ void OnlineAdapter::work(OnlineJob job) {
     const bool first = job.kind == OnlineJob::Kind::first_response;
     AdaBnConfig bn;
     bn.target_weight = static_cast<double>(job.train.size()) / (static_cast<double>(job.train.size()) + cfg_.prior_windows);
+    // A short session's statistics shrink towards the source at the session's offset (or
+    // towards the model's own); with no source windows there is nothing to move.
+    if (cfg_.shifted_prior && source_train_.size() > 1) bn.shifted_from = &source_train_;
+    const char* prior = bn.shifted_from != nullptr ? "the source moved by the session's offset" : "its own";
     if (first) {
       adabn(*net, job.train, bn);
-      r.summary = fmt::format("the calibration model with batch-norm statistics {:.0f} % of the way to those of {} session "
-                              "windows", 100 * bn.target_weight, job.train.size());
+      r.summary = fmt::format("the calibration model with batch-norm statistics {:.0f} % of the way from those of {} "
+                              "to those of {} session windows", 100 * bn.target_weight, prior, job.train.size());
     } else {
       MethodInputs in;
       in.source = &source_train_;
@@ -132,15 +136,16 @@ void OnlineAdapter::work(OnlineJob job) {
       in.hop_s = cfg_.hop_s;
       in.window_s = cfg_.window_s;
       in.bn_weight = bn.target_weight;  // the batch-norm steps a method ends with, shrunk as the first response's
+      in.shifted_bn_prior = bn.shifted_from != nullptr;
       MethodResult mr = method_.run(*net, in);
       r.optimizer = std::move(mr.optimizer);
       r.summary = fmt::format("{} from the calibration model: {}; {} replayed windows", method_.name, mr.summary,
                               replay_windows());
       if (cfg_.target_bn && !method_.ends_with_bn) {
-        // Shrunk towards its own statistics (of the batches it trained on), as the first
-        // response's are towards the calibration's.
+        // Shrunk as the first response's are (from its own: those of the batches it trained on).
         adabn(*net, job.train, bn);
-        r.summary += fmt::format("; batch-norm statistics {:.0f} % of the way to the session's", 100 * bn.target_weight);
+        r.summary += fmt::format("; batch-norm statistics {:.0f} % of the way from those of {} to the session's",
+                                 100 * bn.target_weight, prior);
       }
     }
     if (job.sabotage) {  // the test hook: a broken model the guard must refuse
@@ -161,8 +166,8 @@ void OnlineAdapter::work(OnlineJob job) {
     r.candidate = model::to_model_file(*net, meta);
     std::optional<double> candidate_source;  // measured already when the first response chose
     if (job.previous) {
-      // The last session's model, with this session's statistics, shrunk towards its own (those
-      // of the donning it served) as the calibration model's are towards the calibration's.
+      // The last session's model, with this session's statistics shrunk as the calibration
+      // model's are (from its own: those of the donning it served).
       auto prev = model::network_from_model_file(*job.previous);
       adabn(*prev, job.train, bn);
       const std::string* served_session = job.previous->meta.find_extra("online_session");

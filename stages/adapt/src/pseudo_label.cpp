@@ -61,7 +61,7 @@ ScadannResult scadann(model::Network& net, const Dataset& source, const Examples
   const AdaBnConfig full_target;  // AdaBN as published: the statistics of every target window
   // The eval-mode labels of step 2 use running statistics; after train-mode passes they follow
   // the last target batch. Those of the whole target are the estimate the labels should use.
-  if (cfg.bn_before_labels) adabn(net, target, full_target);
+  if (cfg.bn_before_labels) adabn(net, target, cfg.label_bn);
   // Step 2: the adapted model labels the target; the heuristic keeps the stable stretches.
   r.pseudo_labels = stability_pseudo_labels(net, target, cfg.heuristic, cfg.scope);
   r.pseudo_labelled = kept(target, r.pseudo_labels);

@@ -34,21 +34,22 @@ const Examples& target_of(const MethodInputs& in, std::string_view name) {
   return *in.target;
 }
 
-void target_bn(model::Network& net, const Examples& target, double weight) {
+// A target batch-norm step as the caller asks for it (MethodInputs::bn_weight, shifted_bn_prior).
+AdaBnConfig target_bn_config(const MethodInputs& in) {
   AdaBnConfig c;
-  c.target_weight = weight;
-  adabn(net, target, c);
+  c.target_weight = in.bn_weight;
+  if (in.shifted_bn_prior) c.shifted_from = in.source;
+  return c;
 }
 
 std::string epochs(const FitResult& r) { return fmt::format("{} epochs, best {}", r.epochs, r.best_epoch + 1); }
 
 MethodResult run_adabn(model::Network& net, const MethodInputs& in, AdaBnMode mode) {
   const Examples& target = target_of(in, "adabn");
-  AdaBnConfig c;
+  AdaBnConfig c = mode == AdaBnMode::full_target ? target_bn_config(in) : AdaBnConfig{};
   c.mode = mode;
   c.seed = in.fit.seed;
   if (in.fit.batch > 0) c.batch = in.fit.batch;
-  if (mode == AdaBnMode::full_target) c.target_weight = in.bn_weight;
   adabn(net, target, c);
   MethodResult r;
   r.summary = mode == AdaBnMode::full_target
@@ -136,9 +137,10 @@ MethodResult run_scadann(model::Network& net, const MethodInputs& in, const Scad
     c.dirt_t.fit = fit(c.dirt_t.fit, in);
   }
   c.bn_before_labels = parts.bn_before_labels;
+  if (in.shifted_bn_prior) c.label_bn = target_bn_config(in);
   const std::vector<Dataset> no_replay;
   ScadannResult s = scadann(net, source, target, in.replay != nullptr ? *in.replay : no_replay, c);
-  if (parts.bn_after) target_bn(net, target, in.bn_weight);  // after step 3, or after step 1 when step 3 had too few
+  if (parts.bn_after) adabn(net, target, target_bn_config(in));  // after step 3, or after step 1 when step 3 had too few
   MethodResult r;
   r.pseudo_labels = std::move(s.pseudo_labels);
   r.pseudo_labelled = std::move(s.pseudo_labelled);

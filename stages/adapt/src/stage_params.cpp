@@ -67,6 +67,11 @@ std::vector<ParamSpec> stage_params() {
                       "newest share of the session's windows kept from the method as the guard's evidence"),
       ParamSpec::flag("bn_shrinkage", true,
                       "shrink a short session's batch-norm statistics towards the calibration's (false: AdaBN)"),
+      ParamSpec::choice("bn_prior", "own",
+                        {{"own", "the model's own: the calibration's for a first response"},
+                         {"shifted", "the source windows moved by the session's offset, estimated class by class "
+                                     "(adapt/methods.hpp, shifted_source); measured no better (docs/results.md)"}},
+                        "what a short session's shrunk batch-norm statistics start from (with bn_shrinkage)"),
       ParamSpec::flag("target_bn", true, "re-estimate a trained candidate's batch-norm statistics on the session"),
       ParamSpec::integer("min_windows", 100, Range::at_least(1), "fewest session windows to adapt on"),
       ParamSpec::integer("max_epochs", 0, Range::at_least(0), "epochs per training phase; 0 = the method's default"),
@@ -148,6 +153,7 @@ OnlineLoopConfig loop_config(const Params& p) {
   o.guard.max_prior_increase = p.real("guard_max_prior_increase");
   o.target_bn = p.flag("target_bn");
   o.try_previous = p.str("previous_model") == "evidence";
+  o.shifted_prior = p.str("bn_prior") == "shifted";
   o.start_bound = p.flag("guard_start_bound");
   return c;
 }

@@ -218,6 +218,94 @@ TEST_CASE("full-target adabn stores the mean and unbiased variance of the whole 
   CHECK(net.bn_momentum() == doctest::Approx(0.99));
 }
 
+// The mean over windows of each feature.
+std::vector<double> feature_means(const Examples& e) {
+  std::vector<double> m(e.example_size, 0.0);
+  for (std::size_t i = 0; i < e.size(); ++i)
+    for (std::size_t j = 0; j < e.example_size; ++j) m[j] += static_cast<double>(e.example(i)[j]) / static_cast<double>(e.size());
+  return m;
+}
+
+TEST_CASE("shifted_source moves every source window by the target's offset from the means of its predicted classes") {
+  const Dataset source = blobs(6, 0.0, 1);
+  const Dataset session = blobs(6, 1.5, 2);  // the other domain: +1.5 on class 0's features
+  // A short session: its first run only, one gesture (class 0), predicted right.
+  std::vector<std::size_t> first(40);
+  for (std::size_t i = 0; i < first.size(); ++i) first[i] = i;
+  const Examples short_session = select(static_cast<const Examples&>(session), first);
+  const std::vector<std::int32_t> predicted(first.size(), 0);
+  const Examples moved = shifted_source(source, short_session, predicted, k_classes);
+  REQUIRE(moved.size() == source.size());
+  // The offset, computed here the plain way: the session's mean minus the source's class-0 mean.
+  std::vector<std::size_t> class0;
+  for (std::size_t i = 0; i < source.size(); ++i)
+    if (source.y[i] == 0) class0.push_back(i);
+  const std::vector<double> m0 = feature_means(select(static_cast<const Examples&>(source), class0));
+  const std::vector<double> ms = feature_means(short_session);
+  for (std::size_t i = 0; i < source.size(); ++i)
+    for (std::size_t j = 0; j < k_in; ++j)
+      CHECK(static_cast<double>(moved.example(i)[j]) ==
+            doctest::Approx(static_cast<double>(source.example(i)[j]) + (ms[j] - m0[j])).epsilon(1e-5).scale(1e-5));
+  // What it is for: the whole session's mean, which one gesture's windows miss by far.
+  const std::vector<double> whole = feature_means(session), got = feature_means(moved);
+  for (std::size_t j = 0; j < k_in; ++j) {
+    CHECK(std::abs(got[j] - whole[j]) < 0.3);
+    if (j % k_classes != 0) CHECK(std::abs(ms[j] - whole[j]) > 0.4);  // class 0 is low on these features
+  }
+}
+
+TEST_CASE("batch-norm statistics shrunk towards the shifted source start near the whole session's from one gesture") {
+  // The session differs from the source by an offset, the change that shifted_source models.
+  const Dataset source = blobs(9, 0.0, 1);
+  const Dataset session = blobs(9, 1.5, 2);
+  auto trained = small_net(13);
+  train_supervised(trained, source, quick_fit());
+  const std::vector<std::int32_t> classes = predicted_classes(trained, session);
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < session.size(); ++i) right += classes[i] == session.y[i] ? 1 : 0;
+  CHECK(right > session.size() / 2);  // the offset alone leaves most windows recognised
+  std::vector<std::size_t> first(40);
+  for (std::size_t i = 0; i < first.size(); ++i) first[i] = i;
+  const Examples short_session = select(static_cast<const Examples&>(session), first);  // one gesture
+  // The means: an offset moves them, not the variances (the short session's variances, one
+  // gesture's, are off by as much either way).
+  const std::vector<std::string> keys = {"_network.0.batch_norm1.running_mean", "_network.1.batch_norm1.running_mean"};
+  auto state = [&](const model::Network& n) {
+    std::vector<double> v;
+    for (const auto& k : keys)
+      for (double x : n.get(k)) v.push_back(x);
+    return v;
+  };
+  auto with = [&](const Examples& target, AdaBnConfig c) {
+    auto n = small_net(13);
+    train_supervised(n, source, quick_fit());
+    adabn(n, source);  // the calibration's own statistics, exactly
+    adabn(n, target, c);
+    return state(n);
+  };
+  const std::vector<double> whole = with(session, {});
+  AdaBnConfig shrunk;
+  shrunk.target_weight = 0.01;  // almost all of it the prior, which is what differs
+  const std::vector<double> from_own = with(short_session, shrunk);
+  shrunk.shifted_from = &source;
+  const std::vector<double> from_shifted = with(short_session, shrunk);
+  auto distance = [&](const std::vector<double>& a) {
+    double s = 0;
+    for (std::size_t j = 0; j < a.size(); ++j) s += (a[j] - whole[j]) * (a[j] - whole[j]);
+    return std::sqrt(s);
+  };
+  CHECK(distance(from_shifted) < 0.3 * distance(from_own));
+}
+
+TEST_CASE("shifted_source refuses predictions that do not fit") {
+  const Dataset source = blobs(2, 0.0, 1);  // classes 0 and 1 only
+  const Examples target = blobs(1, 0.0, 2);
+  CHECK_THROWS_AS(shifted_source(source, target, std::vector<std::int32_t>(3, 0), k_classes), Error);
+  CHECK_THROWS_AS(shifted_source(source, target, std::vector<std::int32_t>(target.size(), 2), k_classes), Error);
+  CHECK_THROWS_AS(shifted_source(source, target, std::vector<std::int32_t>(target.size(), -1), k_classes), Error);
+  CHECK_NOTHROW(shifted_source(source, target, std::vector<std::int32_t>(target.size(), 1), k_classes));
+}
+
 TEST_CASE("supervised training learns, is deterministic for a seed and differs for another") {
   const Dataset s = blobs(9, 0.0, 6), test = blobs(6, 0.0, 7);
   auto a = small_net(), b = small_net(), c = small_net();

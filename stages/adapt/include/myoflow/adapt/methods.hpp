@@ -31,6 +31,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -63,8 +64,26 @@ struct AdaBnConfig {
   // (the calibration's), w = target_weight in (0, 1]; 1 is AdaBN. A shrinkage estimate for a
   // target of few windows, whose statistics hold only a few gestures (online_adapter.hpp).
   double target_weight = 1.0;
+  // full_target with target_weight < 1: the share 1 - w starts from the statistics of this
+  // labelled source moved by the target's class-matched offset (shifted_source below, with the
+  // classes `net` predicts before the step) instead of the model's own. Null: the model's own.
+  const Dataset* shifted_from = nullptr;
 };
 void adabn(model::Network& net, const Examples& target, const AdaBnConfig& cfg = {});
+
+/// A new session's offset from the source, estimated class by class, applied to every source
+/// window: the target for a short session's batch-norm statistics to shrink towards
+/// (online_adapter.hpp). The plain mean of a few seconds is biased towards the few gestures they
+/// hold; each target window compared with the source mean of the class predicted for it is not:
+///   delta = mean over target windows i of (x_i - m[c_i]),  m[c] = the source mean of class c,
+/// and the result is every source window plus delta: the calibration's gesture mix at the
+/// session's offset. Log-domain features (TSD) see a change of gain or skin contact as such an
+/// offset. predicted: one class per target window, in [0, classes), each one present in the
+/// source. Throws Error(usage) for sizes that disagree or a class out of range or absent.
+Examples shifted_source(const Dataset& source, const Examples& target, std::span<const std::int32_t> predicted,
+                        std::size_t classes);
+/// The most probable class of each window under `net` (eval mode).
+std::vector<std::int32_t> predicted_classes(model::Network& net, const Examples& windows);
 
 // ---- DANN ----
 struct DannConfig {
@@ -132,6 +151,7 @@ struct ScadannConfig {
   VadaConfig vada;                // step1 vada, vada_dirt_t (its fit.resume: the source optimiser)
   DirtTConfig dirt_t;             // step1 vada_dirt_t (resumes VADA's optimiser)
   bool bn_before_labels = false;  // full-target AdaBN statistics on the step-1 model before step 2
+  AdaBnConfig label_bn;           // ... with this config (the default: every target window's, AdaBN)
   bool bn_after = false;          // full-target AdaBN statistics on the final model
 };
 struct ScadannResult {

@@ -60,6 +60,12 @@ struct OnlineConfig {
   // from the calibration's to the session's (0: all the way, plain AdaBN). The stage sets it to
   // one cycle of the calibration session through its gestures (classes x median hold).
   double prior_windows = 0;
+  // What shrunk statistics start from: the model's own (false: the calibration's for a first
+  // response), or those of the source windows moved by the session's class-matched offset
+  // (true; shifted_source in methods.hpp, also for the methods' batch-norm steps). The offset
+  // is estimated without the bias of the few gestures a short session holds, but live it served
+  // no better (docs/results.md), so it is not the default.
+  bool shifted_prior = false;
   // The calibration session's labels in time order: how far from the prior a run of n windows
   // truly lies (prior_distance_floor), below which the guard's class-share test sees no difference.
   std::vector<std::int32_t> calibration_labels;

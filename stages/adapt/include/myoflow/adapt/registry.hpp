@@ -51,6 +51,10 @@ struct MethodInputs {
   // The target batch-norm steps (adabn, the -bn variants' last step) move the statistics this
   // share of the way from the model's own to the target's (1: AdaBN; online_adapter.hpp shrinks).
   double bn_weight = 1.0;
+  // With bn_weight < 1, those steps start from the source moved by the target's class-matched
+  // offset (AdaBnConfig::shifted_from), and scadann-bn's statistics before step 2 are shrunk
+  // the same way; false: from the model's own, and step 2's are the target's alone.
+  bool shifted_bn_prior = false;
   bool reference_steps = false;  // dann, scadann: the authors' two Adam steps per iteration
 };
 
