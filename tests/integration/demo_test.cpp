@@ -132,6 +132,10 @@ TEST_CASE("myoflow eval kanoga-live --quick runs the live loop through the bundl
   std::smatch m;
   REQUIRE(std::regex_search(out, m, std::regex(R"(\| served mean - static mean \| ([-+][0-9.]+) \|)")));
   CHECK(std::stod(m[1]) > 0);
+  // Where in a day it gains: served - static per 5 s, 896 windows of 50 ms making nine bins of
+  // both days.
+  CHECK(std::regex_search(out, std::regex(R"(\| served - static \|( [-+]\d+\.\d \|){9}\n)")));
+  CHECK(std::regex_search(out, std::regex(R"(\| days \|( 2 \|){9}\n)")));
   // Each candidate is listed with what the guard measured on the session, so that another rule
   // can be scored on the same run.
   const std::string csv = read_file(dir + "/kanoga-live.csv");

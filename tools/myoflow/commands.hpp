@@ -64,12 +64,16 @@ struct LiveScores {
   std::map<std::int64_t, std::map<std::int64_t, LiveScore>> by_version;  // session -> version -> score
   std::map<std::int64_t, LiveScore> by_session;
   std::map<std::int64_t, LiveScore> by_session_tail;  // a session's windows after its first tail_from[session]
+  // A session's windows in bins of bin_windows from its first (bin k: windows k*b .. (k+1)*b - 1).
+  std::map<std::int64_t, std::vector<LiveScore>> by_session_bin;
   LiveScore all;
   std::uint64_t unmatched = 0, served_windows = 0, static_windows = 0;
 };
 /// Reads <dir>/served/predictions.npy and <dir>/static/predictions.npy (the sinks' dumps).
 /// tail_from: per session, how many of its first windows come before its tail (by_session_tail).
-LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from = {});
+/// bin_windows > 0: also scores each session in bins of that many windows (by_session_bin).
+LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from = {},
+                          std::int64_t bin_windows = 0);
 
 struct BenchTransportOptions {
   int count = 2000;

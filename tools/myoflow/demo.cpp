@@ -207,7 +207,8 @@ void LiveScore::add(std::int32_t label, std::int32_t served, std::int32_t fixed)
   static_right += fixed == label;
 }
 
-LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from) {
+LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, std::int64_t>& tail_from,
+                          std::int64_t bin_windows) {
   const auto served = read_predictions(dir + "/served/predictions.npy");
   const auto fixed = read_predictions(dir + "/static/predictions.npy");
   LiveScores out;
@@ -223,8 +224,15 @@ LiveScores score_live_run(const std::string& dir, const std::map<std::int64_t, s
     out.by_version[key.first][s.version].add(s.label, s.decision, f->second.decision);
     out.by_session[key.first].add(s.label, s.decision, f->second.decision);
     out.all.add(s.label, s.decision, f->second.decision);
-    if (const auto t = tail_from.find(key.first); t != tail_from.end() && key.second - first[key.first] >= t->second)
+    const std::int64_t at = key.second - first[key.first];  // windows since the session's first
+    if (const auto t = tail_from.find(key.first); t != tail_from.end() && at >= t->second)
       out.by_session_tail[key.first].add(s.label, s.decision, f->second.decision);
+    if (bin_windows > 0) {
+      auto& bins = out.by_session_bin[key.first];
+      const auto k = static_cast<std::size_t>(at / bin_windows);
+      if (bins.size() <= k) bins.resize(k + 1);
+      bins[k].add(s.label, s.decision, f->second.decision);
+    }
   }
   out.served_windows = served.size();
   out.static_windows = fixed.size();

@@ -142,6 +142,11 @@ int run_kanoga_live(const EvaluateOptions& given) {
   };
   std::vector<std::vector<Day>> rows(subjects.size(), std::vector<Day>(days.size()));
   std::vector<Judged> judged;
+  // Served - static by 5 s of the day: where in a day the loop gains (points, per bin, summed
+  // over the days that reach it; each day counts once).
+  constexpr double bin_s = 5.0;
+  std::vector<double> bin_sum;
+  std::vector<std::size_t> bin_days;
   Progress progress("kanoga-live", subjects.size() * (2 + days.size() * offline.size()));
   for (std::size_t si = 0; si < subjects.size(); ++si) {
     const int s = subjects[si];
@@ -175,7 +180,19 @@ int run_kanoga_live(const EvaluateOptions& given) {
       spec.source = fmt::format("kanoga:{}?subject={}&day={}&trials=1,2", o.data, s, day);
       tail_from[day] = static_cast<std::int64_t>(load_data(spec).data.size());
     }
-    const LiveScores sc = score_live_run(dir, tail_from);
+    const double hop_ms = model::load(dir + "/start.myom", model::Trust::any).meta.hop_ms;
+    const auto bin_windows = static_cast<std::int64_t>(std::lround(bin_s * 1e3 / (hop_ms > 0 ? hop_ms : 50.0)));
+    const LiveScores sc = score_live_run(dir, tail_from, bin_windows);
+    for (const auto& [session, bins] : sc.by_session_bin)
+      for (std::size_t k = 0; k < bins.size(); ++k) {
+        if (bins[k].labelled == 0) continue;
+        if (bin_sum.size() <= k) {
+          bin_sum.resize(k + 1, 0.0);
+          bin_days.resize(k + 1, 0);
+        }
+        bin_sum[k] += bins[k].served_percent() - bins[k].static_percent();
+        ++bin_days[k];
+      }
     if (sc.unmatched > 0 || sc.served_windows != sc.static_windows)
       throw Error(Exit::software, "subject {}: {} served windows without a static twin (logs in {})", s, sc.unmatched, dir);
     for (std::size_t di = 0; di < days.size(); ++di) {
@@ -238,6 +255,16 @@ int run_kanoga_live(const EvaluateOptions& given) {
                      {fmt::format("served mean over trials 3-4 - offline {} mean (the same windows)", twin),
                       {fmt::format("{:+.2f}", 100 * (sum[7] - sum[4]))}},
                      {"recalibration mean - served mean", {fmt::format("{:+.2f}", 100 * (sum[5] - sum[1]))}}});
+  {
+    std::vector<std::string> bin_cols, gain, count;
+    for (std::size_t k = 0; k < bin_sum.size(); ++k) {
+      bin_cols.push_back(fmt::format("{:g}-{:g} s", bin_s * static_cast<double>(k), bin_s * static_cast<double>(k + 1)));
+      gain.push_back(bin_days[k] ? fmt::format("{:+.1f}", bin_sum[k] / static_cast<double>(bin_days[k])) : "–");
+      count.push_back(std::to_string(bin_days[k]));
+    }
+    report.text_table("kanoga-live: served - static by 5 s of the day (points, mean over the days that reach it)", bin_cols,
+                      {{"served - static", gain}, {"days", count}});
+  }
   // The guard against ground truth: a rule's decisions on the candidates it applies to.
   const std::vector<std::string> guard_columns = {"candidates", "accepted", "accepted, losing > 2 points", "rejected",
                                                   "rejected, gaining > 2 points", "mean change of the accepted (points)",
