@@ -181,7 +181,9 @@ int run_kanoga_live(const EvaluateOptions& given) {
       tail_from[day] = static_cast<std::int64_t>(load_data(spec).data.size());
     }
     const double hop_ms = model::load(dir + "/start.myom", model::Trust::any).meta.hop_ms;
-    const auto bin_windows = static_cast<std::int64_t>(std::lround(bin_s * 1e3 / (hop_ms > 0 ? hop_ms : 50.0)));
+    if (!(hop_ms > 0))
+      throw Error(Exit::software, "subject {}: the calibration model {}/start.myom names no hop (hop_ms {})", s, dir, hop_ms);
+    const auto bin_windows = static_cast<std::int64_t>(std::lround(bin_s * 1e3 / hop_ms));
     const LiveScores sc = score_live_run(dir, tail_from, bin_windows);
     for (const auto& [session, bins] : sc.by_session_bin)
       for (std::size_t k = 0; k < bins.size(); ++k) {

@@ -260,6 +260,8 @@ TEST_CASE("batch-norm statistics shrunk towards the shifted source start near th
   const Dataset session = blobs(9, 1.5, 2);
   auto trained = small_net(13);
   train_supervised(trained, source, quick_fit());
+  model::Network::Snapshot calibration;
+  trained.snapshot(calibration);
   const std::vector<std::int32_t> classes = predicted_classes(trained, session);
   std::size_t right = 0;
   for (std::size_t i = 0; i < session.size(); ++i) right += classes[i] == session.y[i] ? 1 : 0;
@@ -277,11 +279,10 @@ TEST_CASE("batch-norm statistics shrunk towards the shifted source start near th
     return v;
   };
   auto with = [&](const Examples& target, AdaBnConfig c) {
-    auto n = small_net(13);
-    train_supervised(n, source, quick_fit());
-    adabn(n, source);  // the calibration's own statistics, exactly
-    adabn(n, target, c);
-    return state(n);
+    trained.restore(calibration);
+    adabn(trained, source);  // the calibration's own statistics, exactly
+    adabn(trained, target, c);
+    return state(trained);
   };
   const std::vector<double> whole = with(session, {});
   AdaBnConfig shrunk;
