@@ -213,12 +213,13 @@ void OnlineAdapter::work(OnlineJob job) {
     m.candidate_source_accuracy = candidate_source ? *candidate_source : source_accuracy_own_bn(r.candidate);
     m.start_source_accuracy = cfg_.start_bound ? start_accuracy_ : -1;
     if (job.held_out.size() > 0) {
-      // Stability on the windows the method did not see; class shares over the whole session
-      // so far, since a few seconds hold only a few gestures and their shares say nothing.
+      // Stability and entropy on the held-out windows (the whole session if none is held out);
+      // class shares over the whole session so far, since a few seconds hold only a few gestures
+      // and their shares say nothing.
       m.target = true;
       m.served_target = measure_target(*served, job.held_out, cfg_.evidence, prior_);
       m.candidate_target = measure_target(*net, job.held_out, cfg_.evidence, prior_);
-      if (!first) {  // a first response's held-out windows are the whole session already
+      if (job.train.size() < job.rows) {  // else the held-out windows are the whole session already
         const Examples all = concat_examples(job.train, job.held_out);
         m.served_target.prior_distance = measure_target(*served, all, cfg_.evidence, prior_).prior_distance;
         m.candidate_target.prior_distance = measure_target(*net, all, cfg_.evidence, prior_).prior_distance;
@@ -267,7 +268,9 @@ OnlineJob job_on(const OnlineSession& session, OnlineJob::Kind kind, double hold
   const std::size_t held = first ? 0 : static_cast<std::size_t>(std::floor(hold_out * static_cast<double>(job.rows)));
   const std::size_t train_rows = job.rows - held;
   job.train = session.rows(0, train_rows);
-  job.held_out = first ? job.train : session.rows(train_rows, job.rows);
+  // Nothing held out (hold_out 0, or a session too short for one window of it): the guard's
+  // session measures are taken on the windows the method saw, as a first response's are.
+  job.held_out = first || held == 0 ? job.train : session.rows(train_rows, job.rows);
   auto pseudo = session.pseudo();
   pseudo.resize(train_rows);
   job.pseudo = std::move(pseudo);

@@ -63,7 +63,7 @@ struct OnlineLoop::State {
   std::uint32_t set_id = 0;
   std::size_t input_size = 0;
   double hop_s = 0.05;
-  std::uint64_t first_rows = 0;  // windows of a new session before its first response
+  FirstResponses first_plan;  // when a new session's first responses are due (policy.hpp)
   std::string trigger_file;      // <store>/adapt.now: adapt now (the command policy, the web monitor)
   std::unique_ptr<OnlineAdapter> adapter;
   std::optional<SessionTracker> tracker;
@@ -165,7 +165,7 @@ bool OnlineLoop::State::start_job(const char* why, OnlineJob::Kind kind) {
   log::info("{} {} ({}): {} on {} windows of session {} (the newest {} held out for the guard; {} pseudo-labelled "
             "online), {} replayed windows of earlier sessions, candidate v{}, {:.1f} s into the session",
             first ? "first response" : "adaptation", nth, why, first ? "adabn" : cfg.online.method, job.rows, session.id,
-            first ? 0 : job.held_out.size(),
+            job.rows - job.train.size(),
             std::count_if(job.pseudo.begin(), job.pseudo.end(), [](std::int32_t v) { return v >= 0; }),
             adapter->replay_windows(), job.version, static_cast<double>(now_ns() - session_start_ns) / 1e9);
   job_what = fmt::format("session {}: {} on {} windows", session.id, why, job.rows);
@@ -339,6 +339,8 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
     // shown each gesture once, and so the weight of the calibration's batch-norm statistics
     // against a new session's (online_adapter.hpp).
     const auto holds = calibration_holds(source.y, source.recording);
+    s.first_plan.hold = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(holds.hold)));
+    s.first_plan.cycle = s.first_plan.hold * s.classes.size();
     oc.prior_windows = c.bn_shrinkage ? holds.hold * static_cast<double>(s.classes.size()) : 0.0;
     log::info("batch-norm statistics of a session of n windows: n / (n + {:.0f}) of the way from the calibration's "
               "({} classes x a median hold of {:.1f} s in the calibration session)",
@@ -367,13 +369,20 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
 
   if (!(c.first_response_s >= 0))
     throw Error(Exit::usage, "first_response_s={} must be 0 (none) or a number of seconds", c.first_response_s);
-  s.first_rows = static_cast<std::uint64_t>(std::llround(c.first_response_s / hop_s));
+  s.first_plan.first = static_cast<std::uint64_t>(std::llround(c.first_response_s / hop_s));
+  s.first_plan.again = c.first_again;
   s.trigger_file = c.store_dir + "/adapt.now";
   if (!(c.hold_out >= 0 && c.hold_out < 1)) throw Error(Exit::usage, "hold_out={} must lie in [0, 1)", c.hold_out);
   if (c.fault != "none" && c.fault != "bad_model" && c.fault != "bad_first")
     throw Error(Exit::usage, "fault={} is not one of none, bad_model, bad_first", c.fault);
-  log::info("policy {}; first response at {} s of a new session's data; newest {:.0f} % of the session held out "
-            "for the guard", c.policy.describe(), c.first_response_s, 100 * c.hold_out);
+  const std::string again = c.first_again == FirstResponses::Again::hold
+                                ? fmt::format("after each {:.1f} s until {:.1f} s, then each time the session has doubled",
+                                              static_cast<double>(s.first_plan.hold) * hop_s,
+                                              static_cast<double>(s.first_plan.cycle) * hop_s)
+                                : std::string("each time the session has doubled");
+  log::info("policy {}; first response at {} s of a new session's data, again {} until an adapted model serves; "
+            "newest {:.0f} % of the session held out for the guard",
+            c.policy.describe(), c.first_response_s, again, 100 * c.hold_out);
 
   // The session store: replay what an earlier run of this stage kept.
   s.session = OnlineSession(s.input_size);
@@ -495,12 +504,12 @@ void OnlineLoop::step() {
   if (s.adapter->busy() && s.adapter->done()) s.finish_job();
   const std::uint64_t rows = s.session.windows.size();
   // The first response's statistics come from the few gestures of the first seconds; until an
-  // adapted model serves, they are estimated again each time the session has doubled.
-  const std::uint64_t first_due = s.session.first_response_at == 0 ? s.first_rows : 2 * s.session.first_response_at;
-  if (s.first_rows > 0 && !s.adapted_serves && rows >= first_due && !s.adapter->busy()) {
+  // adapted model serves, they are estimated again as the session shows more of them.
+  if (s.first_plan.first > 0 && !s.adapted_serves && rows >= s.first_plan.next_due(s.session.first_response_at) &&
+      !s.adapter->busy()) {
     s.start_job(s.session.first_response_at == 0 ? "first response" : "first response again",
                 OnlineJob::Kind::first_response);
-  } else if (s.cfg.policy.due(rows, s.session.adapted_at, s.hop_s) && (s.first_rows == 0 || s.session.first_response_at > 0)) {
+  } else if (s.cfg.policy.due(rows, s.session.adapted_at, s.hop_s) && (s.first_plan.first == 0 || s.session.first_response_at > 0)) {
     s.start_job("every", OnlineJob::Kind::adaptation);
   }
   // adapt.now is the operator's request (the command policy's only trigger; an extra one under

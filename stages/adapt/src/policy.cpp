@@ -64,6 +64,12 @@ bool Policy::due(std::uint64_t rows, std::uint64_t adapted_at, double hop_s) con
   return rows >= adapted_at + every_rows;
 }
 
+std::uint64_t FirstResponses::next_due(std::uint64_t last_at) const {
+  if (last_at == 0) return first;
+  if (again == Again::hold && last_at < cycle) return last_at + std::max<std::uint64_t>(hold, 1);
+  return 2 * last_at;
+}
+
 std::string Policy::describe() const {
   switch (kind) {
     case Kind::end: return "end";

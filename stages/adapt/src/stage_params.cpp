@@ -51,6 +51,11 @@ std::vector<ParamSpec> stage_params() {
       ParamSpec::real("first_response_s", 5, Range::at_least(0),
                       "seconds of a new session's data before the first response (the calibration model with "
                       "batch-norm statistics of the session); 0 = none"),
+      ParamSpec::choice("first_response_again", "hold",
+                        {{"hold", "after each median hold of the calibration session (one gesture more) until the "
+                                  "session is one cycle through the gestures long, then each time it has doubled"},
+                         {"doubling", "each time the session has doubled (5, 10, 20 s ...)"}},
+                        "until an adapted model serves, when the first response is estimated again"),
       ParamSpec::choice("previous_model", "evidence",
                         {{"never", "a first response is always the calibration model's"},
                          {"evidence", "it also tries the model adapted on the last session, and serves that one if "
@@ -63,8 +68,9 @@ std::vector<ParamSpec> stage_params() {
                         "detect a new donning without a new session id (adapt/session_detector.hpp): the input "
                         "statistics shift, and it counts as a new session"),
       ParamSpec::flag("reset_on_session", true, "at a new session, serve the calibration model again until the first response"),
-      ParamSpec::real("hold_out", 0.2, Range{0, 1, false, true},
-                      "newest share of the session's windows kept from the method as the guard's evidence"),
+      ParamSpec::real("hold_out", 0, Range{0, 1, false, true},
+                      "newest share of the session's windows kept from the method, for the guard's stability and "
+                      "entropy measures; 0: none (the method sees every window; measured better, docs/results.md)"),
       ParamSpec::flag("bn_shrinkage", true,
                       "shrink a short session's batch-norm statistics towards the calibration's (false: AdaBN)"),
       ParamSpec::choice("bn_prior", "own",
@@ -130,6 +136,7 @@ OnlineLoopConfig loop_config(const Params& p) {
   c.bn_shrinkage = p.flag("bn_shrinkage");
   c.hold_out = p.real("hold_out");
   c.first_response_s = p.real("first_response_s");
+  c.first_again = p.str("first_response_again") == "doubling" ? FirstResponses::Again::doubling : FirstResponses::Again::hold;
   c.min_windows = static_cast<std::uint64_t>(p.integer("min_windows"));
   c.policy = parse_policy(p.str("policy"));
   c.fault = p.str("fault");

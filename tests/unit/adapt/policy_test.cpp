@@ -1,5 +1,6 @@
 // Adaptation policies: each accepted form parses to what it says, anything else is refused with
-// the text named, and `within` is due after its start and then every period of new data.
+// the text named, `within` is due after its start and then every period of new data, and first
+// responses follow the gestures the session shows.
 
 #include "myoflow/adapt/policy.hpp"
 
@@ -46,4 +47,20 @@ TEST_CASE("adapt policy within: due at its start, then every period of new data"
   CHECK(p.due(800, 200, 0.05));
   CHECK_FALSE(parse_policy("end").due(100000, 0, 0.05));
   CHECK_FALSE(parse_policy("session").due(100000, 0, 0.05));
+}
+
+TEST_CASE("adapt first responses: after each hold until one cycle through the gestures, then doubling") {
+  FirstResponses f{100, 28, 8 * 28, FirstResponses::Again::hold};
+  CHECK(f.next_due(0) == 100);
+  CHECK(f.next_due(100) == 128);
+  CHECK(f.next_due(212) == 240);
+  CHECK(f.next_due(224) == 448);  // a whole cycle seen: more data, not more gestures
+  CHECK(f.next_due(230) == 460);
+  f.again = FirstResponses::Again::doubling;
+  CHECK(f.next_due(0) == 100);
+  CHECK(f.next_due(100) == 200);
+  CHECK(f.next_due(200) == 400);
+  f.hold = 0;  // a degenerate hold still moves the next one a window on
+  f.again = FirstResponses::Again::hold;
+  CHECK(f.next_due(100) == 101);
 }

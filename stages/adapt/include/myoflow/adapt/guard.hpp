@@ -10,8 +10,8 @@
 //     it must still predict at least min_class_ratio of the classes the current model predicts
 //     there (an adaptation that collapses onto a few classes fails this);
 //   - every output must be finite;
-//   - on the session being served (target evidence, when the caller gives held-out windows: the
-//     newest of the session, which the adaptation did not see), the candidate must not be worse
+//   - on the session being served (target evidence: the session's windows, or its newest ones
+//     if the caller held some out of the adaptation), the candidate must not be worse
 //     than the served model by more than a margin on label-free evidence: the share of windows
 //     the stability heuristic keeps on its softmax sequence (a model that fits the donning holds
 //     its prediction through a held gesture), and the distance of its predicted class shares
@@ -37,7 +37,7 @@ struct GuardConfig {
   double min_class_ratio = 0.5;   // classes predicted on the target: candidate / current
   std::size_t min_pseudo = 1;     // fewer kept pseudo-labels: the agreement tests are skipped
   // Target evidence (used when GuardMeasures::target is set): how much worse than the served
-  // model the candidate may be on the held-out windows of the session.
+  // model the candidate may be on the session's windows (the held-out ones, if any).
   // Share of windows the heuristic keeps, absolute. 1: reported, never refuses (the default of
   // the stage: on the bundled days it refused candidates that gained 20 points, see docs/selfcal.md).
   double max_stability_drop = 0.05;

@@ -12,7 +12,9 @@
 //     only a few gestures; with try_previous the model adapted on the last session is tried the
 //     same way beside it, and serves only on better evidence (guard.hpp, choose_first_response);
 //   - an adaptation runs the stage's method on the session's windows so far, less the newest
-//     `hold_out` share, which the guard keeps as label-free evidence on this session.
+//     `hold_out` share if one is set (by default none: the guard's decisive session test, the
+//     class shares, is taken over the whole session anyway, and early in a session the newest
+//     windows are what the method most lacks).
 // Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
 // (weights judged with batch-norm statistics of the source, since each donning has its own) and
 // the target evidence on the held-out windows. The candidate is not published here; the stage
@@ -80,7 +82,7 @@ struct OnlineJob {
   enum class Kind { first_response, adaptation };
   Kind kind = Kind::adaptation;
   Examples train;                   // the session's windows the method sees
-  Examples held_out;                // the newest windows, for the guard only (first response: = train)
+  Examples held_out;                // the newest windows, for the guard only (none held out: = train)
   std::vector<std::int32_t> pseudo;  // online pseudo-label per train row (-1 none)
   std::uint64_t version = 0;        // of the candidate
   std::uint64_t rows = 0;           // session windows when it started
@@ -93,7 +95,8 @@ struct OnlineJob {
 
 /// The job of `kind` on the session so far (its windows, their online pseudo-labels). For an
 /// adaptation the newest share `hold_out` (in [0, 1)) of the windows is the guard's evidence, and
-/// the method never sees it; a first response trains nothing and is judged on its own windows.
+/// the method never sees it; a first response, or a job with no window held out, is judged on
+/// the windows it sees.
 OnlineJob job_on(const OnlineSession& session, OnlineJob::Kind kind, double hold_out, std::uint64_t version);
 
 struct OnlineResult {

@@ -19,7 +19,7 @@
 //
 // At a new session the calibration model serves again (reset_on_session), then the first
 // response after first_response_s of the session's data (its batch-norm statistics, estimated
-// again each time the session doubles until an adapted model serves; or the last session's
+// again after each calibration hold of new data until an adapted model serves; or the last session's
 // adapted model with them, if the evidence says it is better: previous_model), then the policy's
 // adaptations of the calibration model on the session so far. A restart resumes from the store:
 // the session, the earlier sessions' pseudo-labelled windows (the replay side), and the newest
@@ -51,8 +51,10 @@ struct OnlineLoopConfig {
   Detect detect = Detect::automatic;
   bool reset_on_session = true;
   bool bn_shrinkage = true;
-  double hold_out = 0.2;                 // [0, 1)
+  double hold_out = 0;                   // [0, 1): the newest share kept from the method
   double first_response_s = 5;           // 0: none
+  // Until an adapted model serves, when the first response is estimated again (policy.hpp).
+  FirstResponses::Again first_again = FirstResponses::Again::hold;
   std::uint64_t min_windows = 100;
   Policy policy;
   std::string fault = "none";            // test hook: none, bad_model, bad_first

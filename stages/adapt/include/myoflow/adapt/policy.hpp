@@ -33,4 +33,20 @@ struct Policy {
 /// Throws Error(usage) naming the text and what is accepted.
 Policy parse_policy(const std::string& text);
 
+/// When a new session's first response is due, in windows of the session (docs/selfcal.md, "The
+/// first response"). The first after `first` windows; then, until an adapted model serves, again
+/// as the session shows more: with `again` hold, after each `hold` windows (the calibration
+/// session's median hold: one gesture more) while the session is shorter than `cycle` (one pass
+/// through the gestures, after which its mix is the calibration's), and each time it has doubled
+/// from there; with `again` doubling, each time it has doubled.
+struct FirstResponses {
+  enum class Again { hold, doubling };
+  std::uint64_t first = 0;  // 0: no first response
+  std::uint64_t hold = 1, cycle = 1;
+  Again again = Again::hold;
+
+  /// The rows at which the next one is due, the last one at `last_at` rows (0 = none yet).
+  std::uint64_t next_due(std::uint64_t last_at) const;
+};
+
 }  // namespace myoflow::adapt
