@@ -97,7 +97,7 @@ GuardVerdict judge(const GuardConfig& cfg, const GuardMeasures& m) {
       100 * m.current_source_accuracy, 100 * m.candidate_source_accuracy, m.source_windows, start, 100 * m.agreement,
       100 * m.current_agreement, m.pseudo_kept, m.current_classes, m.candidate_classes);
   const std::string numbers_all =
-      m.target ? numbers + fmt::format("; held-out session windows {}: kept by the heuristic {:.2f} % -> {:.2f} %, "
+      m.target ? numbers + fmt::format("; on {} session windows: kept by the heuristic {:.2f} % -> {:.2f} %, "
                                        "distance to the class prior (session so far) {:.3f} -> {:.3f} (floor {:.3f}), "
                                        "entropy {:.3f} -> {:.3f}",
                                        m.candidate_target.windows, 100 * m.served_target.stability,
