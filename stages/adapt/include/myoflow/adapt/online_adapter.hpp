@@ -17,7 +17,7 @@
 //     windows are what the method most lacks).
 // Every candidate is judged by the guard (guard.hpp) against the served model: the source bound
 // (weights judged with batch-norm statistics of the source, since each donning has its own) and
-// the target evidence on the held-out windows. The candidate is not published here; the stage
+// the target evidence on the session's windows. The candidate is not published here; the stage
 // does that with the result. Its meta names what it was judged on (extra keys `online_kind`,
 // `online_session`, `online_judged_against`: the version served then) and what the guard measured
 // (`online_served_*` and `online_candidate_*`: source accuracy, pseudo-label agreement, and on the

@@ -19,9 +19,10 @@
 //
 // At a new session the calibration model serves again (reset_on_session), then the first
 // response after first_response_s of the session's data (its batch-norm statistics, estimated
-// again after each calibration hold of new data until an adapted model serves; or the last session's
-// adapted model with them, if the evidence says it is better: previous_model), then the policy's
-// adaptations of the calibration model on the session so far. A restart resumes from the store:
+// again as the session shows more gestures until an adapted model serves: FirstResponses; or
+// the last session's adapted model with them, if the evidence says it is better:
+// previous_model), then the policy's adaptations of the calibration model on the session so
+// far. A restart resumes from the store:
 // the session, the earlier sessions' pseudo-labelled windows (the replay side), and the newest
 // accepted model. Single-threaded: call everything from one thread (the worker is internal).
 
