@@ -18,7 +18,8 @@
 # scheduling where that is not allowed), so neither adapt's training (SCHED_IDLE) nor anything
 # else on the machine delays a window or starves a stage's keep-alive to RouDi.
 # adapt.policy=every:<s> adapts the calibration model on the session so far every <s> seconds of
-# its data, after a first response at 5 s (adapt.first_response_s); end: once at the end of the stream.
+# its data, after a first response once the session has shown one gesture (adapt.first_response_s);
+# end: once at the end of the stream.
 graph: selfcal
 settings:
   roudi: auto

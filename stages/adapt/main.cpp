@@ -5,14 +5,15 @@
 // Takes the session's unlabelled windows (`features`), the served predictions (`predictions`)
 // and the online pseudo-labels (`labels`, LabelSpans from myoflow-relabel) and keeps them in an
 // append-only session store (adapt/online_session.hpp, adapt/store.hpp). At a new session it
-// serves, first, the calibration model with the session's batch-norm statistics (first_response_s
-// in; or the last session's adapted model, if the evidence says it is better: previous_model),
-// then by policy (adapt/policy.hpp) adaptations of the calibration model on the session so far,
-// on a worker thread at a lower CPU priority (adapt/online_adapter.hpp). This file reads the
-// parameters and moves the messages; adapt/online_loop.hpp is the behaviour. Each candidate must
-// pass the guard (adapt/guard.hpp: the source bound and label-free evidence on the newest windows
-// of the session); a rejected one is kept in <store>/rejected/, an accepted one in <store>/models/
-// (adapt/model_store.hpp) and published on `model` as a ModelUpdate for infer to swap in.
+// serves, first, the calibration model with the session's batch-norm statistics, from one hold of
+// the calibration session on (first_response_s; or the last session's adapted model, if the
+// evidence says it is better: previous_model), then by policy (adapt/policy.hpp) adaptations of
+// the calibration model on the session so far, on a worker thread at a lower CPU priority
+// (adapt/online_adapter.hpp). This file reads the parameters and moves the messages;
+// adapt/online_loop.hpp is the behaviour. Each candidate must pass the guard (adapt/guard.hpp:
+// the source bound and label-free evidence on the session's windows); a rejected one is kept
+// in <store>/rejected/, an accepted one in <store>/models/ (adapt/model_store.hpp) and
+// published on `model` as a ModelUpdate for infer to swap in.
 // A restart resumes from the store and serves the newest accepted model.
 
 #include <algorithm>

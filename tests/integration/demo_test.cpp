@@ -73,23 +73,24 @@ TEST_CASE("myoflow demo --cross-day calibrates on the bundled Kanoga day 1 and a
   CHECK(out.find("session 2: 896 windows") != std::string::npos);
   CHECK(out.find("session 3: 896 windows") != std::string::npos);
   // Each day is a new donning: the calibration model serves it again (day 3), a first response
-  // (its batch-norm statistics from the day's first 5 s) is published within seconds of its data,
+  // (its batch-norm statistics from the day's first gesture: one median hold of the calibration
+  // day, whose trials are 28 windows each) is published within seconds of its data,
   // then an adaptation of the calibration model on the day so far (after 10 s: 200 windows), all while
   // the day streams.
   CHECK(out.find("session 3: new session: the calibration model serves again as v") != std::string::npos);
   for (const std::string day : {"2", "3"}) {
     INFO("session " << day);
-    CHECK(out.find("session " + day + ": first response on 100 windows: v") != std::string::npos);
+    CHECK(out.find("session " + day + ": first response on 28 windows: v") != std::string::npos);
     CHECK(std::regex_search(out, std::regex("session " + day + ": every on 2\\d\\d windows: v")));  // at 10 s, 200 windows or a few more
-    CHECK(std::regex_search(out, std::regex("session " + day + ": first response on 100 windows: v\\d+ published")));
+    CHECK(std::regex_search(out, std::regex("session " + day + ": first response on 28 windows: v\\d+ published")));
   }
   // Day 2 follows the calibration day, so no model adapted on a donning comes before it. Day 3's
   // first responses also try day 2's adapted model when one served it (previous_model=evidence),
   // and say which of the two serves.
-  CHECK(out.find("session 2: first response on 100 windows: the last session's model") == std::string::npos);
+  CHECK(out.find("session 2: first response on 28 windows: the last session's model") == std::string::npos);
   if (std::regex_search(out, std::regex(R"(session 2: every on \d+ windows: v\d+ published)")))
     CHECK(std::regex_search(
-        out, std::regex("session 3: first response on 100 windows: the last session's model (serves|does not serve) over 100 windows")));
+        out, std::regex("session 3: first response on 28 windows: the last session's model (serves|does not serve) over 28 windows")));
   // Versions served on day 3 are day 3's own: the row of the model adapted on day 2, if any,
   // holds only the windows that went by before the calibration model arrived.
   const std::regex day3_rows(R"(\n  session 3 v(\d+)\s+(\d+)\s)");

@@ -367,9 +367,12 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
             "points below it or below the served model is published",
             c.model_file, calibration.meta.model_version, 100 * s.adapter->start_accuracy(), 100 * oc.guard.max_drop);
 
-  if (!(c.first_response_s >= 0))
-    throw Error(Exit::usage, "first_response_s={} must be 0 (none) or a number of seconds", c.first_response_s);
-  s.first_plan.first = static_cast<std::uint64_t>(std::llround(c.first_response_s / hop_s));
+  if (c.first_response_s && !(*c.first_response_s >= 0))
+    throw Error(Exit::usage, "first_response_s={} must be hold, 0 (none) or a number of seconds", *c.first_response_s);
+  // By default the first response waits for the session's first whole gesture: fewer windows
+  // hold part of one, more leave a new donning served by the calibration's statistics for longer.
+  s.first_plan.first = c.first_response_s ? static_cast<std::uint64_t>(std::llround(*c.first_response_s / hop_s))
+                                          : s.first_plan.hold;
   s.first_plan.again = c.first_again;
   s.trigger_file = c.store_dir + "/adapt.now";
   if (!(c.hold_out >= 0 && c.hold_out < 1)) throw Error(Exit::usage, "hold_out={} must lie in [0, 1)", c.hold_out);
@@ -380,9 +383,10 @@ OnlineLoop::OnlineLoop(OnlineLoopConfig cfg, Publish publish, std::function<bool
                                               static_cast<double>(s.first_plan.hold) * hop_s,
                                               static_cast<double>(s.first_plan.cycle) * hop_s)
                                 : std::string("each time the session has doubled");
-  log::info("policy {}; first response at {} s of a new session's data, again {} until an adapted model serves; "
+  log::info("policy {}; first response at {:.1f} s of a new session's data{}, again {} until an adapted model serves; "
             "newest {:.0f} % of the session held out for the guard",
-            c.policy.describe(), c.first_response_s, again, 100 * c.hold_out);
+            c.policy.describe(), static_cast<double>(s.first_plan.first) * hop_s,
+            c.first_response_s ? "" : " (one median hold of the calibration session)", again, 100 * c.hold_out);
 
   // The session store: replay what an earlier run of this stage kept.
   s.session = OnlineSession(s.input_size);

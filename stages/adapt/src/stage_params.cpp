@@ -48,9 +48,10 @@ std::vector<ParamSpec> stage_params() {
       {"policy", "start:20,every:30", "within the served session: start:<s>,every:<s> or every:<s> (seconds of its data); "
                                       "end (at end of stream); command (<store>/adapt.now appears); session (at the end "
                                       "of each session, served on the next: for comparison)"},
-      ParamSpec::real("first_response_s", 5, Range::at_least(0),
-                      "seconds of a new session's data before the first response (the calibration model with "
-                      "batch-norm statistics of the session); 0 = none"),
+      {"first_response_s", "hold",
+       "when a new session's first response comes (the calibration model with batch-norm statistics of the "
+       "session): hold, after one median hold of the calibration session (the session's first whole gesture); "
+       "or after this many seconds of the session's data; 0 = none"},
       ParamSpec::choice("first_response_again", "hold",
                         {{"hold", "after each median hold of the calibration session (one gesture more) until the "
                                   "session is one cycle through the gestures long, then each time it has doubled"},
@@ -135,7 +136,7 @@ OnlineLoopConfig loop_config(const Params& p) {
   c.reset_on_session = p.flag("reset_on_session");
   c.bn_shrinkage = p.flag("bn_shrinkage");
   c.hold_out = p.real("hold_out");
-  c.first_response_s = p.real("first_response_s");
+  if (p.str("first_response_s") != "hold") c.first_response_s = p.real("first_response_s");
   c.first_again = p.str("first_response_again") == "doubling" ? FirstResponses::Again::doubling : FirstResponses::Again::hold;
   c.min_windows = static_cast<std::uint64_t>(p.integer("min_windows"));
   c.policy = parse_policy(p.str("policy"));

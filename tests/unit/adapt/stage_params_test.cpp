@@ -28,6 +28,19 @@ TEST_CASE("the adapt stage's words become the loop's configuration, and a bad on
   CHECK_THROWS_AS(adapt::loop_config(runtime::Params::parse(specs, {"source=s", "model_file=m", "policy=often"})), Error);
 }
 
+TEST_CASE("the first response waits for one calibration hold unless given in seconds") {
+  const auto specs = adapt::stage_params();
+  auto config = [&](std::vector<std::string> words) {
+    words.insert(words.end(), {"source=s", "model_file=m"});
+    return adapt::loop_config(runtime::Params::parse(specs, words));
+  };
+  CHECK_FALSE(config({}).first_response_s.has_value());  // the default, "hold"
+  CHECK_FALSE(config({"first_response_s=hold"}).first_response_s.has_value());
+  CHECK(config({"first_response_s=2.5"}).first_response_s == 2.5);
+  CHECK(config({"first_response_s=0"}).first_response_s == 0.0);
+  CHECK_THROWS_AS(config({"first_response_s=soon"}), Error);
+}
+
 TEST_CASE("the features stage's words become the pipeline's configuration") {
   const auto p = runtime::Params::parse(features::stage_params(), {"sets=tsd,htd", "window_ms=200", "filter=reference"});
   const features::PipelineConfig c = features::pipeline_config(p);

@@ -18,7 +18,7 @@
 //   loop.end_of_stream(wait);  loop.close();  loop.print_summary(name);
 //
 // At a new session the calibration model serves again (reset_on_session), then the first
-// response after first_response_s of the session's data (its batch-norm statistics, estimated
+// response after its first whole gesture (first_response_s: its batch-norm statistics, estimated
 // again as the session shows more gestures until an adapted model serves: FirstResponses; or
 // the last session's adapted model with them, if the evidence says it is better:
 // previous_model), then the policy's adaptations of the calibration model on the session so
@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -53,7 +54,9 @@ struct OnlineLoopConfig {
   bool reset_on_session = true;
   bool bn_shrinkage = true;
   double hold_out = 0;                   // [0, 1): the newest share kept from the method
-  double first_response_s = 5;           // 0: none
+  // Seconds of a new session's data before its first response; none: one median hold of the
+  // calibration session (the first whole gesture); 0: no first response.
+  std::optional<double> first_response_s;
   // Until an adapted model serves, when the first response is estimated again (policy.hpp).
   FirstResponses::Again first_again = FirstResponses::Again::hold;
   std::uint64_t min_windows = 100;
