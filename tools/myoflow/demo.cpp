@@ -82,8 +82,8 @@ Profile profile_of(const DemoOptions& o) {
   } else {
     const std::string k = "kanoga:" + bundled_kanoga_root() + "?subject=1&day=";
     // x4: a day (48 s of data) streams in 12 s. Each day is a new donning: the first response
-    // (the calibration model with the day's batch-norm statistics) serves after 5 s of its data,
-    // then SCADANN adapts the calibration model on the day so far, after 10 s and every 5 s: a
+    // (the calibration model with the day's batch-norm statistics) serves after its first 1.4-s
+    // gesture (one hold of day 1), then SCADANN adapts the calibration model on the day so far, after 10 s and every 5 s: a
     // served model lags the day by the interval plus a training, which on a 48-s day of 1.4-s
     // gestures is what the early seconds lose (docs/results.md, "How often to adapt").
     p = {k + "1", k + "2,3&order=shuffled", "start:10,every:5", "x4", 30, false, {"--filter", "none"},
