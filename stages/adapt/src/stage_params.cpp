@@ -5,6 +5,7 @@
 #include "myoflow/adapt/policy.hpp"
 #include "myoflow/adapt/registry.hpp"
 #include "myoflow/adapt/session_tracker.hpp"
+#include "myoflow/runtime/error.hpp"
 
 namespace myoflow::adapt {
 
@@ -136,7 +137,13 @@ OnlineLoopConfig loop_config(const Params& p) {
   c.reset_on_session = p.flag("reset_on_session");
   c.bn_shrinkage = p.flag("bn_shrinkage");
   c.hold_out = p.real("hold_out");
-  if (p.str("first_response_s") != "hold") c.first_response_s = p.real("first_response_s");
+  if (const std::string& first = p.str("first_response_s"); first != "hold") {
+    try {
+      c.first_response_s = p.real("first_response_s");
+    } catch (const Error&) {
+      throw Error(Exit::usage, "first_response_s={} is neither hold nor a number of seconds", first);
+    }
+  }
   c.first_again = p.str("first_response_again") == "doubling" ? FirstResponses::Again::doubling : FirstResponses::Again::hold;
   c.min_windows = static_cast<std::uint64_t>(p.integer("min_windows"));
   c.policy = parse_policy(p.str("policy"));

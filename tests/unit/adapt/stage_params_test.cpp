@@ -38,7 +38,7 @@ TEST_CASE("the first response waits for one calibration hold unless given in sec
   CHECK_FALSE(config({"first_response_s=hold"}).first_response_s.has_value());
   CHECK(config({"first_response_s=2.5"}).first_response_s == 2.5);
   CHECK(config({"first_response_s=0"}).first_response_s == 0.0);
-  CHECK_THROWS_AS(config({"first_response_s=soon"}), Error);
+  CHECK_THROWS_WITH_AS(config({"first_response_s=soon"}), doctest::Contains("neither hold nor a number of seconds"), Error);
 }
 
 TEST_CASE("the features stage's words become the pipeline's configuration") {
